@@ -1,0 +1,17 @@
+//! edmik: collision-free inverse kinematics as low-rank Euclidean distance
+//! matrix completion.
+#![warn(missing_docs)]
+
+pub mod error;
+pub mod robot;
+pub mod scene;
+pub mod graph;
+pub mod riemannian;
+pub mod recover;
+pub mod collision;
+pub mod polish;
+
+pub use error::{Error, Result};
+pub use robot::{Chain, ChainKind, Collider, Joint, Limits, Link, Shape};
+pub use scene::{Goal, Obstacle};
+pub use nalgebra;

@@ -1,0 +1,1 @@
+//! polish (in progress)

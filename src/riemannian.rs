@@ -1,0 +1,1 @@
+//! riemannian (in progress)

@@ -1,0 +1,646 @@
+//! Robot model: a serial chain of revolute joints, with forward kinematics and
+//! the geometric Jacobian.
+//!
+//! A [`Chain`] is read from a URDF file between a named base link and tip link
+//! ([`Chain::from_urdf_file`]), or built in ([`Chain::planar`],
+//! [`Chain::spherical`]). Fixed joints are folded into the transforms of the
+//! joints around them; prismatic, planar, floating and spherical joints on the
+//! chain are an error that names the joint.
+//!
+//! The chain's *bodies* are the rigid parts between joints: body 0 is the base,
+//! body `k` is moved by joints `0..k`, body `n` (for `n` joints) carries the
+//! tip. Every URDF link on the path belongs to one body, at a fixed offset.
+//!
+//! ```
+//! use edmik::Chain;
+//! let chain = Chain::planar(3);
+//! let tip = chain.fk(&[0.0, 0.0, 0.0]);
+//! assert!((tip.translation.vector.x - 3.0).abs() < 1e-12);
+//! ```
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use nalgebra::{Isometry3, Matrix6xX, Point3, Translation3, Unit, UnitQuaternion, Vector3};
+use rand::Rng;
+
+use crate::error::{Error, Result};
+
+/// Joint range in radians, `lower ≤ θ ≤ upper`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Limits {
+    /// Lowest angle.
+    pub lower: f64,
+    /// Highest angle.
+    pub upper: f64,
+}
+
+impl Limits {
+    /// Whether `theta` lies in the range, with slack `tol`.
+    pub fn contains(&self, theta: f64, tol: f64) -> bool {
+        theta >= self.lower - tol && theta <= self.upper + tol
+    }
+
+    /// Width of the range.
+    pub fn width(&self) -> f64 {
+        self.upper - self.lower
+    }
+
+    /// Middle of the range.
+    pub fn mid(&self) -> f64 {
+        0.5 * (self.lower + self.upper)
+    }
+}
+
+/// One revolute joint of a [`Chain`].
+#[derive(Clone, Debug)]
+pub struct Joint {
+    /// The joint's name (from the URDF, or `j0`, `j1`, … for built-in chains).
+    pub name: String,
+    /// Pose of the joint frame in the frame of the body before it, at θ = 0
+    /// (fixed joints in between already folded in).
+    pub origin: Isometry3<f64>,
+    /// Rotation axis in the joint frame, unit length.
+    pub axis: Unit<Vector3<f64>>,
+    /// Range of motion; `None` for a continuous joint.
+    pub limits: Option<Limits>,
+}
+
+/// A collision primitive of a link, in URDF conventions (cylinders and
+/// capsules along their local z axis, centred at their origin).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Shape {
+    /// Ball of the given radius.
+    Sphere {
+        /// Radius in metres.
+        radius: f64,
+    },
+    /// Box with the given full side lengths.
+    Box {
+        /// Side lengths along x, y, z.
+        size: [f64; 3],
+    },
+    /// Cylinder along z.
+    Cylinder {
+        /// Radius.
+        radius: f64,
+        /// Length along z.
+        length: f64,
+    },
+    /// Capsule along z: a cylinder of `length` with hemispherical caps.
+    Capsule {
+        /// Radius.
+        radius: f64,
+        /// Length of the cylindrical part along z.
+        length: f64,
+    },
+    /// Capsule between two points of the link frame (the scene files' form).
+    Segment {
+        /// First end point.
+        a: [f64; 3],
+        /// Second end point.
+        b: [f64; 3],
+        /// Radius.
+        radius: f64,
+    },
+    /// Convex hull given by its points (a loaded mesh).
+    Hull {
+        /// Points whose convex hull is the shape.
+        points: Vec<[f64; 3]>,
+    },
+    /// Triangle mesh file, not loaded (see `collision::resolve_colliders`).
+    Mesh {
+        /// The file as written in the URDF.
+        filename: String,
+        /// Scale along x, y, z.
+        scale: [f64; 3],
+    },
+}
+
+/// A collision primitive placed in its link's frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Collider {
+    /// Pose of the shape in the link frame.
+    pub origin: Isometry3<f64>,
+    /// The shape.
+    pub shape: Shape,
+}
+
+/// A URDF link on the chain: which body it rides on and where.
+#[derive(Clone, Debug)]
+pub struct Link {
+    /// The link's name.
+    pub name: String,
+    /// Index of the body it belongs to (0 = base, `k` = after joint `k - 1`).
+    pub body: usize,
+    /// Pose of the link frame in the body frame.
+    pub offset: Isometry3<f64>,
+    /// Collision geometry, in the link frame.
+    pub colliders: Vec<Collider>,
+}
+
+/// What kind of point model a chain gets (see [`crate::graph`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ChainKind {
+    /// A general revolute arm: two points per joint axis, 6-D goals.
+    Arm,
+    /// `planar-N`: N unit links in the plane, goals are position + heading.
+    Planar,
+    /// `spherical-N`: N unit links with 2-DOF joints, goals are position +
+    /// last-link direction.
+    Spherical,
+}
+
+/// A serial chain of revolute joints from a base link to a tip link.
+#[derive(Clone, Debug)]
+pub struct Chain {
+    /// Name of the robot.
+    pub name: String,
+    /// Name of the base link.
+    pub base_link: String,
+    /// Name of the tip link.
+    pub tip_link: String,
+    /// The revolute joints, base first.
+    pub joints: Vec<Joint>,
+    /// Pose of the tip link in the frame of the last body.
+    pub tip: Isometry3<f64>,
+    /// URDF links on the chain, base first.
+    pub links: Vec<Link>,
+    /// The point model this chain gets.
+    pub kind: ChainKind,
+    /// Directory of the URDF file, for resolving mesh paths.
+    pub source_dir: Option<std::path::PathBuf>,
+}
+
+fn isometry(pose: &urdf_rs::Pose) -> Isometry3<f64> {
+    let [x, y, z] = pose.xyz.0;
+    let [r, p, w] = pose.rpy.0;
+    Isometry3::from_parts(
+        Translation3::new(x, y, z),
+        UnitQuaternion::from_euler_angles(r, p, w),
+    )
+}
+
+fn collider(c: &urdf_rs::Collision) -> Collider {
+    let shape = match &c.geometry {
+        urdf_rs::Geometry::Box { size } => Shape::Box { size: size.0 },
+        urdf_rs::Geometry::Cylinder { radius, length } => Shape::Cylinder {
+            radius: *radius,
+            length: *length,
+        },
+        urdf_rs::Geometry::Capsule { radius, length } => Shape::Capsule {
+            radius: *radius,
+            length: *length,
+        },
+        urdf_rs::Geometry::Sphere { radius } => Shape::Sphere { radius: *radius },
+        urdf_rs::Geometry::Mesh { filename, scale } => Shape::Mesh {
+            filename: filename.clone(),
+            scale: scale.as_ref().map_or([1.0; 3], |s| s.0),
+        },
+    };
+    Collider {
+        origin: isometry(&c.origin),
+        shape,
+    }
+}
+
+impl Chain {
+    /// Reads the chain from `base` to `tip` out of a URDF file.
+    pub fn from_urdf_file(path: impl AsRef<Path>, base: &str, tip: &str) -> Result<Chain> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let mut chain = Chain::from_urdf_text(&text, base, tip, &path.display().to_string())?;
+        chain.source_dir = path.parent().map(Path::to_path_buf);
+        Ok(chain)
+    }
+
+    /// Reads the chain from `base` to `tip` out of URDF text; `origin` names
+    /// the text in error messages (a file name, or `<string>`).
+    pub fn from_urdf_text(text: &str, base: &str, tip: &str, origin: &str) -> Result<Chain> {
+        let robot = urdf_rs::read_from_string(text).map_err(|e| Error::Urdf {
+            path: origin.to_string(),
+            message: e.to_string(),
+        })?;
+        Chain::from_urdf(&robot, base, tip, origin)
+    }
+
+    /// Builds the chain from `base` to `tip` of a parsed URDF robot.
+    pub fn from_urdf(robot: &urdf_rs::Robot, base: &str, tip: &str, origin: &str) -> Result<Chain> {
+        let links: HashMap<&str, &urdf_rs::Link> =
+            robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
+        for name in [base, tip] {
+            if !links.contains_key(name) {
+                let mut names: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
+                names.sort_unstable();
+                return Err(Error::MissingLink {
+                    path: origin.to_string(),
+                    link: name.to_string(),
+                    available: names.join(", "),
+                });
+            }
+        }
+        let parent_joint: HashMap<&str, &urdf_rs::Joint> = robot
+            .joints
+            .iter()
+            .map(|j| (j.child.link.as_str(), j))
+            .collect();
+        // Walk up from the tip to the base.
+        let mut path = Vec::new();
+        let mut at = tip;
+        while at != base {
+            match parent_joint.get(at) {
+                Some(j) if path.len() <= robot.joints.len() => {
+                    path.push(*j);
+                    at = j.parent.link.as_str();
+                }
+                _ => {
+                    return Err(Error::NotBelow {
+                        path: origin.to_string(),
+                        base: base.to_string(),
+                        tip: tip.to_string(),
+                    });
+                }
+            }
+        }
+        path.reverse();
+
+        let mut joints = Vec::new();
+        let mut chain_links = vec![Link {
+            name: base.to_string(),
+            body: 0,
+            offset: Isometry3::identity(),
+            colliders: links[base].collision.iter().map(collider).collect(),
+        }];
+        // Pose of the current link in the current body frame.
+        let mut pending = Isometry3::identity();
+        for j in path {
+            let joint_origin = isometry(&j.origin);
+            let invalid = |reason: String| Error::InvalidJoint {
+                path: origin.to_string(),
+                joint: j.name.clone(),
+                reason,
+            };
+            match j.joint_type {
+                urdf_rs::JointType::Fixed => pending *= joint_origin,
+                urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
+                    let axis = Vector3::from(j.axis.xyz.0);
+                    let norm = axis.norm();
+                    if !norm.is_finite() || norm < 1e-9 {
+                        return Err(invalid(format!("axis {:?} has no direction", j.axis.xyz.0)));
+                    }
+                    let limits = if j.joint_type == urdf_rs::JointType::Continuous {
+                        None
+                    } else {
+                        let (lo, hi) = (j.limit.lower, j.limit.upper);
+                        if lo.is_nan() || hi.is_nan() || lo > hi {
+                            return Err(invalid(format!("limits [{lo}, {hi}] are not a range")));
+                        }
+                        if lo.is_infinite() || hi.is_infinite() {
+                            None
+                        } else {
+                            Some(Limits {
+                                lower: lo,
+                                upper: hi,
+                            })
+                        }
+                    };
+                    joints.push(Joint {
+                        name: j.name.clone(),
+                        origin: pending * joint_origin,
+                        axis: Unit::new_unchecked(axis / norm),
+                        limits,
+                    });
+                    pending = Isometry3::identity();
+                }
+                ref other => {
+                    return Err(Error::UnsupportedJoint {
+                        path: origin.to_string(),
+                        joint: j.name.clone(),
+                        kind: format!("{other:?}").to_lowercase(),
+                    });
+                }
+            }
+            let child = j.child.link.as_str();
+            chain_links.push(Link {
+                name: child.to_string(),
+                body: joints.len(),
+                offset: pending,
+                colliders: links[child].collision.iter().map(collider).collect(),
+            });
+        }
+        if joints.is_empty() {
+            return Err(Error::InvalidJoint {
+                path: origin.to_string(),
+                joint: format!("{base} → {tip}"),
+                reason: "the chain has no revolute joint".to_string(),
+            });
+        }
+        Ok(Chain {
+            name: robot.name.clone(),
+            base_link: base.to_string(),
+            tip_link: tip.to_string(),
+            joints,
+            tip: pending,
+            links: chain_links,
+            kind: ChainKind::Arm,
+            source_dir: None,
+        })
+    }
+
+    /// `planar-N`: `n` revolute joints about z, unit links along x.
+    pub fn planar(n: usize) -> Chain {
+        let joints = (0..n)
+            .map(|i| Joint {
+                name: format!("j{i}"),
+                origin: if i == 0 {
+                    Isometry3::identity()
+                } else {
+                    Isometry3::translation(1.0, 0.0, 0.0)
+                },
+                axis: Vector3::z_axis(),
+                limits: None,
+            })
+            .collect();
+        Chain::builtin(format!("planar-{n}"), joints, Isometry3::translation(1.0, 0.0, 0.0), ChainKind::Planar)
+    }
+
+    /// `spherical-N`: `n` 2-DOF joints (about z, then about y, at one point),
+    /// unit links along the local z axis.
+    pub fn spherical(n: usize) -> Chain {
+        let mut joints = Vec::with_capacity(2 * n);
+        for i in 0..n {
+            joints.push(Joint {
+                name: format!("j{i}z"),
+                origin: if i == 0 {
+                    Isometry3::identity()
+                } else {
+                    Isometry3::translation(0.0, 0.0, 1.0)
+                },
+                axis: Vector3::z_axis(),
+                limits: None,
+            });
+            joints.push(Joint {
+                name: format!("j{i}y"),
+                origin: Isometry3::identity(),
+                axis: Vector3::y_axis(),
+                limits: None,
+            });
+        }
+        Chain::builtin(format!("spherical-{n}"), joints, Isometry3::translation(0.0, 0.0, 1.0), ChainKind::Spherical)
+    }
+
+    /// A built-in chain by name: `planar-N` or `spherical-N`.
+    pub fn builtin_by_name(name: &str) -> Result<Chain> {
+        let parse = |s: &str| s.parse::<usize>().ok().filter(|&n| n >= 2 && n <= 10_000);
+        if let Some(n) = name.strip_prefix("planar-").and_then(parse) {
+            return Ok(Chain::planar(n));
+        }
+        if let Some(n) = name.strip_prefix("spherical-").and_then(parse) {
+            return Ok(Chain::spherical(n));
+        }
+        Err(Error::Invalid(format!(
+            "unknown built-in robot `{name}`: expected planar-N or spherical-N with 2 ≤ N ≤ 10000"
+        )))
+    }
+
+    fn builtin(name: String, joints: Vec<Joint>, tip: Isometry3<f64>, kind: ChainKind) -> Chain {
+        let links = (0..=joints.len())
+            .map(|k| Link {
+                name: format!("link{k}"),
+                body: k,
+                offset: Isometry3::identity(),
+                colliders: Vec::new(),
+            })
+            .collect();
+        Chain {
+            name,
+            base_link: "link0".to_string(),
+            tip_link: "tip".to_string(),
+            joints,
+            tip,
+            links,
+            kind,
+            source_dir: None,
+        }
+    }
+
+    /// Number of joints (degrees of freedom).
+    pub fn dof(&self) -> usize {
+        self.joints.len()
+    }
+
+    /// Number of physical links of the model: bodies of a built-in chain's
+    /// links (planar, spherical), or the arm's joints.
+    pub fn segments(&self) -> usize {
+        match self.kind {
+            ChainKind::Spherical => self.dof() / 2,
+            _ => self.dof(),
+        }
+    }
+
+    /// Sets symmetric limits `±w[i]` on the joints that carry the model's
+    /// limits: every joint of an arm or planar chain, the bending (y) joints of
+    /// a spherical chain. `w` has one entry per such joint.
+    pub fn set_symmetric_limits(&mut self, w: &[f64]) {
+        let step = if self.kind == ChainKind::Spherical { 2 } else { 1 };
+        let first = step - 1;
+        for (j, &wi) in self.joints.iter_mut().skip(first).step_by(step).zip(w) {
+            j.limits = Some(Limits {
+                lower: -wi,
+                upper: wi,
+            });
+        }
+    }
+
+    /// Number of joints that [`Chain::set_symmetric_limits`] limits.
+    pub fn limitable_joints(&self) -> usize {
+        if self.kind == ChainKind::Spherical {
+            self.dof() / 2
+        } else {
+            self.dof()
+        }
+    }
+
+    /// Poses of every body in the base frame: `frames[0]` is the identity,
+    /// `frames[k]` the frame right after joint `k - 1` turned by `q[k - 1]`.
+    /// `frames` must have `dof() + 1` entries.
+    pub fn body_frames(&self, q: &[f64], frames: &mut [Isometry3<f64>]) {
+        assert_eq!(q.len(), self.dof(), "one angle per joint");
+        assert_eq!(frames.len(), self.dof() + 1, "one frame per body");
+        frames[0] = Isometry3::identity();
+        for (k, (joint, &theta)) in self.joints.iter().zip(q).enumerate() {
+            let turn = UnitQuaternion::from_axis_angle(&joint.axis, theta);
+            frames[k + 1] = frames[k] * joint.origin * turn;
+        }
+    }
+
+    /// Pose of the tip link in the base frame, given body frames.
+    pub fn tip_pose(&self, frames: &[Isometry3<f64>]) -> Isometry3<f64> {
+        frames[self.dof()] * self.tip
+    }
+
+    /// Forward kinematics: the tip pose in the base frame. Allocates a frame
+    /// buffer; in loops, use [`Chain::body_frames`] with a buffer of your own.
+    pub fn fk(&self, q: &[f64]) -> Isometry3<f64> {
+        let mut frames = vec![Isometry3::identity(); self.dof() + 1];
+        self.body_frames(q, &mut frames);
+        self.tip_pose(&frames)
+    }
+
+    /// World origin and unit axis of joint `j`, given body frames.
+    pub fn joint_axis(&self, frames: &[Isometry3<f64>], j: usize) -> (Point3<f64>, Vector3<f64>) {
+        let f = &frames[j + 1];
+        (
+            Point3::from(f.translation.vector),
+            f.rotation * self.joints[j].axis.into_inner(),
+        )
+    }
+
+    /// Geometric Jacobian of a point fixed to body `body` (world position
+    /// `point`), written into `out` (6 × dof): rows 0–2 linear velocity, rows
+    /// 3–5 angular velocity. Columns of joints that do not move the body are 0.
+    pub fn jacobian_into(
+        &self,
+        frames: &[Isometry3<f64>],
+        body: usize,
+        point: &Point3<f64>,
+        out: &mut Matrix6xX<f64>,
+    ) {
+        assert_eq!(out.ncols(), self.dof());
+        out.fill(0.0);
+        for j in 0..body.min(self.dof()) {
+            let (o, w) = self.joint_axis(frames, j);
+            let v = w.cross(&(point - o));
+            out.fixed_view_mut::<3, 1>(0, j).copy_from(&v);
+            out.fixed_view_mut::<3, 1>(3, j).copy_from(&w);
+        }
+    }
+
+    /// Geometric Jacobian of the tip (6 × dof), written into `out`.
+    pub fn tip_jacobian_into(&self, frames: &[Isometry3<f64>], out: &mut Matrix6xX<f64>) {
+        let tip = self.tip_pose(frames);
+        self.jacobian_into(frames, self.dof(), &Point3::from(tip.translation.vector), out);
+    }
+
+    /// Pose of every URDF link in the base frame, given body frames.
+    pub fn link_pose(&self, frames: &[Isometry3<f64>], link: usize) -> Isometry3<f64> {
+        let l = &self.links[link];
+        frames[l.body] * l.offset
+    }
+
+    /// Index of the link called `name`.
+    pub fn link_index(&self, name: &str) -> Option<usize> {
+        self.links.iter().position(|l| l.name == name)
+    }
+
+    /// Whether every angle of `q` lies within its joint's limits (slack `tol`).
+    pub fn within_limits(&self, q: &[f64], tol: f64) -> bool {
+        self.joints
+            .iter()
+            .zip(q)
+            .all(|(j, &t)| j.limits.is_none_or(|l| l.contains(t, tol)))
+    }
+
+    /// Clamps `q` into the joint limits.
+    pub fn clamp(&self, q: &mut [f64]) {
+        for (j, t) in self.joints.iter().zip(q.iter_mut()) {
+            if let Some(l) = j.limits {
+                *t = t.clamp(l.lower, l.upper);
+            }
+        }
+    }
+
+    /// A configuration drawn uniformly within the limits (continuous joints
+    /// in [−π, π]), written into `q`.
+    pub fn random_config_into(&self, rng: &mut impl Rng, q: &mut [f64]) {
+        use std::f64::consts::PI;
+        for (j, t) in self.joints.iter().zip(q.iter_mut()) {
+            *t = match j.limits {
+                Some(l) if l.width() > 0.0 => rng.random_range(l.lower..=l.upper),
+                Some(l) => l.lower,
+                None => rng.random_range(-PI..PI),
+            };
+        }
+    }
+
+    /// A configuration drawn uniformly within the limits.
+    pub fn random_config(&self, rng: &mut impl Rng) -> Vec<f64> {
+        let mut q = vec![0.0; self.dof()];
+        self.random_config_into(rng, &mut q);
+        q
+    }
+
+    /// The sum of the lengths between successive joint origins and the tip:
+    /// no goal farther than this from the first joint can be reached.
+    pub fn reach(&self) -> f64 {
+        let mut total = 0.0;
+        for j in self.joints.iter().skip(1) {
+            total += j.origin.translation.vector.norm();
+        }
+        total + self.tip.translation.vector.norm()
+    }
+
+    /// World position of the first joint (fixed in the base frame).
+    pub fn shoulder(&self) -> Point3<f64> {
+        Point3::from(self.joints[0].origin.translation.vector)
+    }
+}
+
+/// Full rotation angle between two orientations, in radians (0 … π).
+pub fn rotation_error(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>) -> f64 {
+    a.angle_to(b)
+}
+
+impl Collider {
+    /// A capsule `(a, b, radius)` in the link frame that contains the shape.
+    /// The distance model covers links with these; parry checks the exact
+    /// shapes. An unloaded mesh has no extent (a point at its origin).
+    pub fn bounding_capsule(&self) -> (Point3<f64>, Point3<f64>, f64) {
+        let (a, b, r) = match &self.shape {
+            Shape::Sphere { radius } => (Point3::origin(), Point3::origin(), *radius),
+            Shape::Cylinder { radius, length } | Shape::Capsule { radius, length } => {
+                let h = 0.5 * length;
+                (Point3::new(0.0, 0.0, -h), Point3::new(0.0, 0.0, h), *radius)
+            }
+            Shape::Segment { a, b, radius } => (Point3::from(*a), Point3::from(*b), *radius),
+            Shape::Box { size } => {
+                // Along the longest side, the radius covering the cross-section.
+                let long = (0..3).max_by(|&i, &j| size[i].total_cmp(&size[j])).unwrap_or(0);
+                let (u, v) = ((long + 1) % 3, (long + 2) % 3);
+                let mut a = Point3::origin();
+                a[long] = -0.5 * size[long];
+                (a, -a, 0.5 * size[u].hypot(size[v]))
+            }
+            Shape::Hull { points } => bounding_capsule_of(points),
+            Shape::Mesh { .. } => (Point3::origin(), Point3::origin(), 0.0),
+        };
+        (self.origin * a, self.origin * b, r)
+    }
+}
+
+/// A capsule holding a point cloud: along its longest box side, through the
+/// box centre.
+fn bounding_capsule_of(points: &[[f64; 3]]) -> (Point3<f64>, Point3<f64>, f64) {
+    if points.is_empty() {
+        return (Point3::origin(), Point3::origin(), 0.0);
+    }
+    let mut lo = Vector3::repeat(f64::INFINITY);
+    let mut hi = Vector3::repeat(f64::NEG_INFINITY);
+    for p in points {
+        let p = Vector3::from(*p);
+        lo = lo.inf(&p);
+        hi = hi.sup(&p);
+    }
+    let centre = Point3::from((lo + hi) * 0.5);
+    let ext = hi - lo;
+    let long = ext.imax();
+    let mut axis = Vector3::zeros();
+    axis[long] = 1.0;
+    let (half, mut r) = (0.5 * ext[long], 0.0f64);
+    for p in points {
+        let d = Point3::from(*p) - centre;
+        let t = d.dot(&axis).clamp(-half, half);
+        r = r.max((d - axis * t).norm());
+    }
+    (centre - axis * half, centre + axis * half, r)
+}
