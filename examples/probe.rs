@@ -1,9 +1,36 @@
-fn main() {
-    let chains = [("ur10.urdf","world","ee_link"),("ur5.urdf","world","ee_link"),("ur3.urdf","world","ee_link"),("ur10_joint_limited.urdf","world","ee_link"),("panda.urdf","panda_link0","panda_link8"),("panda_collision.urdf","panda_link0","panda_link8"),("iiwa14.urdf","base_link","tool0"),("iiwa7.urdf","lbr_iiwa_link_0","lbr_iiwa_link_7"),("kinova_jaco2.urdf","base","j2s6s200_end_effector"),("abb_irb140.urdf","base_link","tool0"),("kuka_kr16_2.urdf","base_link","tool0"),("kuka_kr120r2500pro.urdf","base_link","tool0"),("kuka_kr210l150.urdf","base_link","tool0"),("puma560.urdf","link1","link7")];
-    for (f,b,t) in chains {
-        match edmik::Chain::from_urdf_file(format!("../shared/robots/{f}"), b, t) {
-            Ok(c) => { let q = vec![0.0; c.dof()]; let p = c.fk(&q); println!("{f}: dof {} tip {:?} lims {:?}", c.dof(), p.translation.vector.as_slice(), c.joints.iter().map(|j| j.limits.map(|l|(l.lower,l.upper))).collect::<Vec<_>>()); }
-            Err(e) => println!("{f}: ERR {e}"),
+use edmik::*;
+use rand::SeedableRng;
+fn run(name: &str, mut chain: Chain, limits: bool, trials: usize, anchors: edmik::riemannian::Anchors) {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    let (mut ok, mut total_t, mut iters) = (0, 0.0, 0);
+    let mut fails = std::collections::HashMap::new();
+    for _ in 0..trials {
+        if limits {
+            use rand::Rng;
+            let w: Vec<f64> = (0..chain.limitable_joints()).map(|_| rng.random_range(0.2..std::f64::consts::PI)).collect();
+            chain.set_symmetric_limits(&w);
         }
+        let q = chain.random_config(&mut rng);
+        let tip = chain.fk(&q);
+        let goal = match chain.kind { ChainKind::Spherical => Goal::Aim { position: tip.translation.vector.into(), direction: nalgebra::Unit::new_normalize(tip.rotation * nalgebra::Vector3::z()) }, _ => Goal::Pose(tip) };
+        let mut s = Solver::new(chain.clone(), Settings { anchors, ..Default::default() });
+        let _ = s.graph(edmik::graph::GoalKind::of(&goal));
+        let sol = s.solve(&goal);
+        total_t += sol.time.as_secs_f64();
+        iters += sol.iterations;
+        if sol.status == Status::Solved { ok += 1 } else { *fails.entry(format!("{:?}", sol.failures)).or_insert(0) += 1; }
+    }
+    println!("{name} lim={limits} {anchors:?}: {ok}/{trials} mean {:.3} ms iters {:.1} {:?}", total_t / trials as f64 * 1e3, iters as f64 / trials as f64, fails);
+}
+fn main() {
+    let a: Vec<String> = std::env::args().collect();
+    let trials: usize = a.get(1).map(|s| s.parse().unwrap()).unwrap_or(100);
+    for anchors in [edmik::riemannian::Anchors::Fixed, edmik::riemannian::Anchors::Free] {
+    for lim in [false, true] {
+        run("planar-10", Chain::planar(10), lim, trials, anchors);
+        run("spherical-10", Chain::spherical(10), lim, trials, anchors);
+        run("ur10", Chain::from_urdf_file("../shared/robots/ur10.urdf", "world", "ee_link").unwrap(), lim, trials, anchors);
+        run("panda", Chain::from_urdf_file("../shared/robots/panda.urdf", "panda_link0", "panda_link8").unwrap(), false, trials, anchors);
+    }
     }
 }

@@ -10,8 +10,10 @@ pub mod riemannian;
 pub mod recover;
 pub mod collision;
 pub mod polish;
+pub mod ik;
 
 pub use error::{Error, Result};
 pub use robot::{Chain, ChainKind, Collider, Joint, Limits, Link, Shape};
 pub use scene::{Goal, Obstacle};
+pub use ik::{Settings, Solution, Solver, Status};
 pub use nalgebra;

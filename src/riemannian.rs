@@ -1,1 +1,627 @@
-//! riemannian (in progress)
+//! Riemannian trust-region solver for the EDM completion cost of a
+//! [`Graph`].
+//!
+//! The cost of a point set `P` (N × K) is
+//!
+//! ```text
+//! f(P) = ½ Σ_Ω (‖p_u − p_v‖² − d̃_uv)²  +  ½ Σ_Ψ max(0, l_uv − ‖p_u − p_v‖²)²
+//!      + ½ Σ_chiral (det[p1 − p0, p2 − p0, p3 − p0] − V)²
+//! ```
+//!
+//! over the edge lists of the graph (Ω known distances, Ψ lower bounds whose
+//! end points may be affine combinations of points), so cost, gradient and
+//! Hessian-vector product are O(|E|·K).
+//!
+//! Two ways to treat the anchors ([`Anchors`]):
+//! - **Fixed** (the default): anchor rows are constants at their known
+//!   places, the free rows are optimised on the flat space R^{N_free×K}; no
+//!   gauge symmetry is left.
+//! - **Free** (the paper's): all rows are variables, anchor–anchor distances
+//!   join Ω, and the problem lives on the quotient R_*^{N×K}/O(K) with
+//!   translations projected out: the Riemannian Hessian is the Euclidean
+//!   Hessian-vector product projected onto the horizontal space
+//!   {ξ : Pᵀξ symmetric, Σ ξ_i = 0} through the K × K Sylvester equation
+//!   (PᵀP)Ω + Ω(PᵀP) = PᵀZ − ZᵀP, solved from the eigen-decomposition of PᵀP.
+//!   The caller aligns the anchors afterwards.
+//!
+//! The step is a trust-region step (Absil–Baker–Gallivan) with a truncated
+//! conjugate-gradient inner solver (Steihaug–Toint), the retraction `P + ξ`.
+//! It stops when the cost falls below `cost_tolerance`, the gradient norm
+//! below `gradient_tolerance`, or the iteration or time budget is spent.
+//! All buffers live in a [`Workspace`]; a solve allocates nothing.
+
+use std::time::{Duration, Instant};
+
+use nalgebra::{Matrix2, Matrix3};
+
+use crate::graph::{Edge, Graph};
+
+/// How the anchors (base, goal, obstacle points) are treated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Anchors {
+    /// Anchors are constants; only free points move (flat manifold).
+    #[default]
+    Fixed,
+    /// Anchors move too, on the quotient manifold; align them afterwards.
+    Free,
+}
+
+/// Settings of the trust-region solver.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrustRegionSettings {
+    /// Stop when the cost is below this (model units⁴).
+    pub cost_tolerance: f64,
+    /// Stop when the gradient norm is below this.
+    pub gradient_tolerance: f64,
+    /// Most outer iterations.
+    pub max_iterations: usize,
+    /// Most inner (conjugate-gradient) iterations per outer iteration.
+    pub max_inner: usize,
+    /// Wall-clock budget for one solve.
+    pub time_budget: Option<Duration>,
+    /// Initial trust-region radius (model units).
+    pub initial_radius: f64,
+    /// Largest trust-region radius.
+    pub max_radius: f64,
+}
+
+impl Default for TrustRegionSettings {
+    fn default() -> Self {
+        TrustRegionSettings {
+            cost_tolerance: 1e-12,
+            gradient_tolerance: 1e-12,
+            max_iterations: 500,
+            max_inner: 100,
+            time_budget: None,
+            initial_radius: 1.0,
+            max_radius: 20.0,
+        }
+    }
+}
+
+/// Why a solve stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stop {
+    /// The cost fell below the tolerance.
+    Cost,
+    /// The gradient norm fell below the tolerance.
+    Gradient,
+    /// The iteration budget is spent.
+    Iterations,
+    /// The time budget is spent.
+    Time,
+}
+
+/// Outcome of one solve.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Report {
+    /// Final cost.
+    pub cost: f64,
+    /// Final gradient norm.
+    pub gradient_norm: f64,
+    /// Outer iterations taken.
+    pub iterations: usize,
+    /// Inner iterations, summed.
+    pub inner_iterations: usize,
+    /// Why it stopped.
+    pub stop: Stop,
+}
+
+/// Buffers of the solver, sized for one graph.
+#[derive(Clone, Debug, Default)]
+pub struct Workspace {
+    g: Vec<f64>,
+    eta: Vec<f64>,
+    h_eta: Vec<f64>,
+    r: Vec<f64>,
+    delta: Vec<f64>,
+    h_delta: Vec<f64>,
+    trial: Vec<f64>,
+    mask: Vec<f64>,
+}
+
+impl Workspace {
+    /// Buffers for a graph.
+    pub fn new(graph: &Graph) -> Workspace {
+        let mut ws = Workspace::default();
+        ws.resize(graph);
+        ws
+    }
+
+    fn resize(&mut self, graph: &Graph) {
+        let n = graph.len() * graph.dim;
+        for v in [
+            &mut self.g,
+            &mut self.eta,
+            &mut self.h_eta,
+            &mut self.r,
+            &mut self.delta,
+            &mut self.h_delta,
+            &mut self.trial,
+            &mut self.mask,
+        ] {
+            v.resize(n, 0.0);
+        }
+    }
+}
+
+/// The cost of a graph, with the extra known distances of the free-anchor
+/// variant.
+#[derive(Clone, Copy)]
+pub struct Cost<'a> {
+    /// The graph.
+    pub graph: &'a Graph,
+    /// Extra known distances (anchor pairs, for [`Anchors::Free`]).
+    pub extra: &'a [Edge],
+}
+
+#[inline]
+fn sub<const K: usize>(x: &[f64], u: usize, v: usize) -> [f64; K] {
+    let mut d = [0.0; K];
+    for c in 0..K {
+        d[c] = x[u * K + c] - x[v * K + c];
+    }
+    d
+}
+
+#[inline]
+fn dot<const K: usize>(a: &[f64; K], b: &[f64; K]) -> f64 {
+    let mut s = 0.0;
+    for c in 0..K {
+        s += a[c] * b[c];
+    }
+    s
+}
+
+#[inline]
+fn combo_at<const K: usize>(x: &[f64], c: &crate::graph::Combo) -> [f64; K] {
+    let mut p = [0.0; K];
+    for (i, w) in c.terms() {
+        for k in 0..K {
+            p[k] += w * x[i * K + k];
+        }
+    }
+    p
+}
+
+#[inline]
+fn add_combo<const K: usize>(out: &mut [f64], c: &crate::graph::Combo, v: &[f64; K], sign: f64) {
+    for (i, w) in c.terms() {
+        for k in 0..K {
+            out[i * K + k] += sign * w * v[k];
+        }
+    }
+}
+
+fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+/// Gradient of the signed volume with respect to the simplex's points.
+fn det_grad<const K: usize>(x: &[f64], idx: &[u32; 4]) -> (f64, [[f64; K]; 4]) {
+    let o = idx[0] as usize;
+    let mut out = [[0.0; K]; 4];
+    if K == 2 {
+        let a = sub::<K>(x, idx[1] as usize, o);
+        let b = sub::<K>(x, idx[2] as usize, o);
+        let det = a[0] * b[1] - a[1] * b[0];
+        out[1][0] = b[1];
+        out[1][1] = -b[0];
+        out[2][0] = -a[1];
+        out[2][1] = a[0];
+        for k in 0..K {
+            out[0][k] = -(out[1][k] + out[2][k]);
+        }
+        (det, out)
+    } else {
+        let a3 = sub::<3>(x, idx[1] as usize, o);
+        let b3 = sub::<3>(x, idx[2] as usize, o);
+        let c3 = sub::<3>(x, idx[3] as usize, o);
+        let bc = cross(&b3, &c3);
+        let ca = cross(&c3, &a3);
+        let ab = cross(&a3, &b3);
+        let det = a3[0] * bc[0] + a3[1] * bc[1] + a3[2] * bc[2];
+        for k in 0..3 {
+            out[1][k] = bc[k];
+            out[2][k] = ca[k];
+            out[3][k] = ab[k];
+            out[0][k] = -(bc[k] + ca[k] + ab[k]);
+        }
+        let mut o2 = [[0.0; K]; 4];
+        for (r, row) in out.iter().enumerate() {
+            o2[r][..K].copy_from_slice(&row[..K]);
+        }
+        (det, o2)
+    }
+}
+
+impl Cost<'_> {
+    /// Cost at `x`, and its Euclidean gradient into `g` (if given).
+    pub fn eval(&self, x: &[f64], g: Option<&mut [f64]>) -> f64 {
+        match self.graph.dim {
+            2 => self.eval_k::<2>(x, g),
+            _ => self.eval_k::<3>(x, g),
+        }
+    }
+
+    /// Euclidean Hessian of the cost at `x` applied to `xi`, into `out`.
+    pub fn hess_vec(&self, x: &[f64], xi: &[f64], out: &mut [f64]) {
+        match self.graph.dim {
+            2 => self.hess_k::<2>(x, xi, out),
+            _ => self.hess_k::<3>(x, xi, out),
+        }
+    }
+
+    fn eval_k<const K: usize>(&self, x: &[f64], mut g: Option<&mut [f64]>) -> f64 {
+        if let Some(g) = g.as_deref_mut() {
+            g.fill(0.0);
+        }
+        let mut f = 0.0;
+        for e in self.graph.edges.iter().chain(self.extra) {
+            let (u, v) = (e.u as usize, e.v as usize);
+            let d = sub::<K>(x, u, v);
+            let r = dot(&d, &d) - e.d2;
+            f += 0.5 * r * r;
+            if let Some(g) = g.as_deref_mut() {
+                for c in 0..K {
+                    g[u * K + c] += 2.0 * r * d[c];
+                    g[v * K + c] -= 2.0 * r * d[c];
+                }
+            }
+        }
+        for b in &self.graph.bounds {
+            let pu = combo_at::<K>(x, &b.u);
+            let pv = combo_at::<K>(x, &b.v);
+            let mut d = [0.0; K];
+            for c in 0..K {
+                d[c] = pu[c] - pv[c];
+            }
+            let r = b.d2 - dot(&d, &d);
+            if r > 0.0 {
+                f += 0.5 * r * r;
+                if let Some(g) = g.as_deref_mut() {
+                    let mut gd = [0.0; K];
+                    for c in 0..K {
+                        gd[c] = -2.0 * r * d[c];
+                    }
+                    add_combo(g, &b.u, &gd, 1.0);
+                    add_combo(g, &b.v, &gd, -1.0);
+                }
+            }
+        }
+        for ch in &self.graph.chirals {
+            let (det, grad) = det_grad::<K>(x, &ch.idx);
+            let r = det - ch.vol;
+            f += 0.5 * r * r;
+            if let Some(g) = g.as_deref_mut() {
+                for (k, row) in grad.iter().enumerate().take(K + 1) {
+                    let i = ch.idx[k] as usize;
+                    for c in 0..K {
+                        g[i * K + c] += r * row[c];
+                    }
+                }
+            }
+        }
+        f
+    }
+
+    fn hess_k<const K: usize>(&self, x: &[f64], xi: &[f64], out: &mut [f64]) {
+        out.fill(0.0);
+        for e in self.graph.edges.iter().chain(self.extra) {
+            let (u, v) = (e.u as usize, e.v as usize);
+            let d = sub::<K>(x, u, v);
+            let s = sub::<K>(xi, u, v);
+            let r = dot(&d, &d) - e.d2;
+            let dr = 2.0 * dot(&d, &s);
+            for c in 0..K {
+                let h = 2.0 * dr * d[c] + 2.0 * r * s[c];
+                out[u * K + c] += h;
+                out[v * K + c] -= h;
+            }
+        }
+        for b in &self.graph.bounds {
+            let pu = combo_at::<K>(x, &b.u);
+            let pv = combo_at::<K>(x, &b.v);
+            let mut d = [0.0; K];
+            for c in 0..K {
+                d[c] = pu[c] - pv[c];
+            }
+            let r = b.d2 - dot(&d, &d);
+            if r > 0.0 {
+                let su = combo_at::<K>(xi, &b.u);
+                let sv = combo_at::<K>(xi, &b.v);
+                let mut s = [0.0; K];
+                for c in 0..K {
+                    s[c] = su[c] - sv[c];
+                }
+                let dr = -2.0 * dot(&d, &s);
+                let mut h = [0.0; K];
+                for c in 0..K {
+                    h[c] = -2.0 * dr * d[c] - 2.0 * r * s[c];
+                }
+                add_combo(out, &b.u, &h, 1.0);
+                add_combo(out, &b.v, &h, -1.0);
+            }
+        }
+        for ch in &self.graph.chirals {
+            let (det, grad) = det_grad::<K>(x, &ch.idx);
+            let r = det - ch.vol;
+            let mut dd = 0.0;
+            for (k, row) in grad.iter().enumerate().take(K + 1) {
+                let i = ch.idx[k] as usize;
+                for c in 0..K {
+                    dd += row[c] * xi[i * K + c];
+                }
+            }
+            // Second derivative of the determinant along xi.
+            let o = ch.idx[0] as usize;
+            let mut second = [[0.0; K]; 4];
+            if K == 2 {
+                let sa = sub::<K>(xi, ch.idx[1] as usize, o);
+                let sb = sub::<K>(xi, ch.idx[2] as usize, o);
+                second[1][0] = sb[1];
+                second[1][1] = -sb[0];
+                second[2][0] = -sa[1];
+                second[2][1] = sa[0];
+            } else {
+                let a = sub::<3>(x, ch.idx[1] as usize, o);
+                let b = sub::<3>(x, ch.idx[2] as usize, o);
+                let c = sub::<3>(x, ch.idx[3] as usize, o);
+                let sa = sub::<3>(xi, ch.idx[1] as usize, o);
+                let sb = sub::<3>(xi, ch.idx[2] as usize, o);
+                let sc = sub::<3>(xi, ch.idx[3] as usize, o);
+                let t1 = cross(&sb, &c);
+                let t1b = cross(&b, &sc);
+                let t2 = cross(&sc, &a);
+                let t2b = cross(&c, &sa);
+                let t3 = cross(&sa, &b);
+                let t3b = cross(&a, &sb);
+                for k in 0..K {
+                    second[1][k] = t1[k] + t1b[k];
+                    second[2][k] = t2[k] + t2b[k];
+                    second[3][k] = t3[k] + t3b[k];
+                }
+            }
+            for k in 0..K {
+                second[0][k] = -(second[1][k] + second[2][k] + second[3][k]);
+            }
+            for (k, (row, srow)) in grad.iter().zip(&second).enumerate().take(K + 1) {
+                let i = ch.idx[k] as usize;
+                for c in 0..K {
+                    out[i * K + c] += dd * row[c] + r * srow[c];
+                }
+            }
+        }
+    }
+}
+
+fn vdot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += a * xi;
+    }
+}
+
+/// Projects `z` onto the horizontal space at `x` (free-anchor variant):
+/// removes its mean (translation) and its vertical part `xΩ`, Ω skew.
+fn horizontal(dim: usize, x: &[f64], z: &mut [f64]) {
+    let n = x.len() / dim;
+    let mut mean = [0.0; 3];
+    for i in 0..n {
+        for c in 0..dim {
+            mean[c] += z[i * dim + c];
+        }
+    }
+    for i in 0..n {
+        for c in 0..dim {
+            z[i * dim + c] -= mean[c] / n as f64;
+        }
+    }
+    if dim == 2 {
+        let mut yty = Matrix2::<f64>::zeros();
+        let mut m = Matrix2::<f64>::zeros();
+        for i in 0..n {
+            for a in 0..2 {
+                for b in 0..2 {
+                    yty[(a, b)] += x[i * 2 + a] * x[i * 2 + b];
+                    m[(a, b)] += x[i * 2 + a] * z[i * 2 + b] - z[i * 2 + a] * x[i * 2 + b];
+                }
+            }
+        }
+        // Ω skew: Ω = [[0, w], [−w, 0]]; (YᵀY)Ω + Ω(YᵀY) = tr(YᵀY)·Ω in 2-D.
+        let tr = yty.trace();
+        if tr > 0.0 {
+            let w = m[(0, 1)] / tr;
+            for i in 0..n {
+                let (y0, y1) = (x[i * 2], x[i * 2 + 1]);
+                z[i * 2] -= -w * y1;
+                z[i * 2 + 1] -= w * y0;
+            }
+        }
+    } else {
+        let mut yty = Matrix3::<f64>::zeros();
+        let mut m = Matrix3::<f64>::zeros();
+        for i in 0..n {
+            for a in 0..3 {
+                for b in 0..3 {
+                    yty[(a, b)] += x[i * 3 + a] * x[i * 3 + b];
+                    m[(a, b)] += x[i * 3 + a] * z[i * 3 + b] - z[i * 3 + a] * x[i * 3 + b];
+                }
+            }
+        }
+        let eig = yty.symmetric_eigen();
+        let u = eig.eigenvectors;
+        let mp = u.transpose() * m * u;
+        let mut om = Matrix3::<f64>::zeros();
+        for a in 0..3 {
+            for b in 0..3 {
+                let s = eig.eigenvalues[a] + eig.eigenvalues[b];
+                if s > 1e-14 {
+                    om[(a, b)] = mp[(a, b)] / s;
+                }
+            }
+        }
+        let om = u * om * u.transpose();
+        for i in 0..n {
+            let y = [x[i * 3], x[i * 3 + 1], x[i * 3 + 2]];
+            for b in 0..3 {
+                let mut s = 0.0;
+                for a in 0..3 {
+                    s += y[a] * om[(a, b)];
+                }
+                z[i * 3 + b] -= s;
+            }
+        }
+    }
+}
+
+/// Minimises the cost from the point set `x` (model units, `dim` per point),
+/// in place.
+pub fn solve(
+    cost: &Cost<'_>,
+    anchors: Anchors,
+    x: &mut [f64],
+    ws: &mut Workspace,
+    settings: &TrustRegionSettings,
+) -> Report {
+    let graph = cost.graph;
+    let dim = graph.dim;
+    ws.resize(graph);
+    let start = Instant::now();
+    // Mask: 1 on variables, 0 on constants.
+    for (i, p) in graph.points.iter().enumerate() {
+        let m = if anchors == Anchors::Fixed && p.anchor.is_some() { 0.0 } else { 1.0 };
+        ws.mask[i * dim..(i + 1) * dim].fill(m);
+    }
+    if anchors == Anchors::Free {
+        // Centre the points: translations are projected out.
+        let n = graph.len();
+        let mut mean = [0.0; 3];
+        for i in 0..n {
+            for c in 0..dim {
+                mean[c] += x[i * dim + c] / n as f64;
+            }
+        }
+        for i in 0..n {
+            for c in 0..dim {
+                x[i * dim + c] -= mean[c];
+            }
+        }
+    }
+    let project = |x: &[f64], z: &mut [f64], mask: &[f64]| {
+        for (zi, m) in z.iter_mut().zip(mask) {
+            *zi *= m;
+        }
+        if anchors == Anchors::Free {
+            horizontal(dim, x, z);
+        }
+    };
+
+    let mut radius = settings.initial_radius;
+    let mut f = cost.eval(x, Some(&mut ws.g));
+    project(x, &mut ws.g, &ws.mask);
+    let mut gnorm = vdot(&ws.g, &ws.g).sqrt();
+    let mut iterations = 0;
+    let mut inner_total = 0;
+    let stop = loop {
+        if f <= settings.cost_tolerance {
+            break Stop::Cost;
+        }
+        if gnorm <= settings.gradient_tolerance {
+            break Stop::Gradient;
+        }
+        if iterations >= settings.max_iterations {
+            break Stop::Iterations;
+        }
+        if settings.time_budget.is_some_and(|t| start.elapsed() >= t) {
+            break Stop::Time;
+        }
+        iterations += 1;
+
+        // Truncated CG (Steihaug–Toint) on the model g·η + ½ η·Hη.
+        ws.eta.fill(0.0);
+        ws.h_eta.fill(0.0);
+        ws.r.copy_from_slice(&ws.g);
+        let mut r_r = vdot(&ws.r, &ws.r);
+        let norm_r0 = r_r.sqrt();
+        for (d, r) in ws.delta.iter_mut().zip(&ws.r) {
+            *d = -r;
+        }
+        let (mut e_pe, mut e_pd, mut d_pd) = (0.0, 0.0, r_r);
+        for _ in 0..settings.max_inner {
+            inner_total += 1;
+            cost.hess_vec(x, &ws.delta, &mut ws.h_delta);
+            project(x, &mut ws.h_delta, &ws.mask);
+            let d_hd = vdot(&ws.delta, &ws.h_delta);
+            let alpha = r_r / d_hd;
+            let e_pe_new = e_pe + 2.0 * alpha * e_pd + alpha * alpha * d_pd;
+            if d_hd <= 0.0 || e_pe_new >= radius * radius {
+                let tau = (-e_pd + (e_pd * e_pd + d_pd * (radius * radius - e_pe)).max(0.0).sqrt())
+                    / d_pd;
+                axpy(&mut ws.eta, tau, &ws.delta);
+                axpy(&mut ws.h_eta, tau, &ws.h_delta);
+                break;
+            }
+            e_pe = e_pe_new;
+            axpy(&mut ws.eta, alpha, &ws.delta);
+            axpy(&mut ws.h_eta, alpha, &ws.h_delta);
+            axpy(&mut ws.r, alpha, &ws.h_delta);
+            let r_r_new = vdot(&ws.r, &ws.r);
+            let norm_r = r_r_new.sqrt();
+            if norm_r <= norm_r0 * norm_r0.min(0.1) {
+                break;
+            }
+            let beta = r_r_new / r_r;
+            r_r = r_r_new;
+            for (d, r) in ws.delta.iter_mut().zip(&ws.r) {
+                *d = -r + beta * *d;
+            }
+            e_pd = beta * (e_pd + alpha * d_pd);
+            d_pd = r_r + beta * beta * d_pd;
+        }
+
+        // Retraction and ratio test.
+        for ((t, xi), e) in ws.trial.iter_mut().zip(x.iter()).zip(&ws.eta) {
+            *t = xi + e;
+        }
+        let f_trial = cost.eval(&ws.trial, None);
+        let model = -(vdot(&ws.g, &ws.eta) + 0.5 * vdot(&ws.eta, &ws.h_eta));
+        let rho = if model > 0.0 {
+            (f - f_trial) / model
+        } else if f_trial < f {
+            1.0
+        } else {
+            -1.0
+        };
+        let step = vdot(&ws.eta, &ws.eta).sqrt();
+        if std::env::var("EDMIK_TRACE").is_ok() { eprintln!("it {iterations} f {f:.3e} ft {f_trial:.3e} model {model:.3e} rho {rho:.2} step {step:.2e} radius {radius:.2e} g {gnorm:.2e}"); }
+        if rho < 0.25 {
+            radius *= 0.25;
+        } else if rho > 0.75 && step >= 0.99 * radius {
+            radius = (2.0 * radius).min(settings.max_radius);
+        }
+        if rho > 0.1 {
+            x.copy_from_slice(&ws.trial);
+            f = cost.eval(x, Some(&mut ws.g));
+            project(x, &mut ws.g, &ws.mask);
+            gnorm = vdot(&ws.g, &ws.g).sqrt();
+        }
+        if radius < 1e-14 {
+            break Stop::Gradient;
+        }
+    };
+    Report {
+        cost: f,
+        gradient_norm: gnorm,
+        iterations,
+        inner_iterations: inner_total,
+        stop,
+    }
+}
