@@ -15,7 +15,7 @@ fn main() {
     let mut x: Vec<f64> = (0..g.len()*2).map(|i| ((i*7919 % 13) as f64)/5.0 - 1.0).collect();
     let mut ex = vec![]; g.anchor_edges(&x, &mut ex);
     for e in ex.iter_mut() { e.d2 *= 1.3; }
-    let c = edmik::riemannian::Cost { graph: &g, extra: &ex };
+    let c = edmik::riemannian::Cost { graph: &g, extra: &ex, };
     let mut gr = vec![0.0; x.len()];
     let f0 = c.eval(&x, Some(&mut gr));
     let xi: Vec<f64> = (0..x.len()).map(|i| ((i*31 % 7) as f64)/3.0 - 1.0).collect();

@@ -339,7 +339,7 @@ impl Cost<'_> {
                     s[c] = su[c] - sv[c];
                 }
                 let dr = -2.0 * dot(&d, &s);
-                let mut h = [0.0; K];
+                    let mut h = [0.0; K];
                 for c in 0..K {
                     h[c] = -2.0 * dr * d[c] - 2.0 * r * s[c];
                 }
@@ -601,7 +601,6 @@ pub fn solve(
             -1.0
         };
         let step = vdot(&ws.eta, &ws.eta).sqrt();
-        if std::env::var("EDMIK_TRACE").is_ok() { eprintln!("it {iterations} f {f:.3e} ft {f_trial:.3e} model {model:.3e} rho {rho:.2} step {step:.2e} radius {radius:.2e} g {gnorm:.2e}"); }
         if rho < 0.25 {
             radius *= 0.25;
         } else if rho > 0.75 && step >= 0.99 * radius {
