@@ -455,9 +455,11 @@ pub fn load_any(path: impl AsRef<Path>, robots_dir: Option<&Path>) -> Result<Vec
 
 /// Reads a `spheres-v1` reference file into one [`Scene`] per entry, in file
 /// order, named by the entry's key (`ur10/octahedron`): its spheres as
-/// obstacles, its `robot_capsules` in place of the links' collision geometry,
-/// `random_goals` of 100 from the entry's `scene_seed` (0 when null), default
-/// options. The entry's `robot_urdf` is looked for in `robots_dir` if given,
+/// obstacles, its `robot_capsules` as the robot's whole collision model (the
+/// format's definition of collision-free is "every capsule clear of every
+/// sphere", so every URDF collision element is dropped, also on links with no
+/// capsule), `random_goals` of 100 from the entry's `scene_seed` (0 when
+/// null), default options. The entry's `robot_urdf` is looked for in `robots_dir` if given,
 /// else beside the JSON file, else in `../robots/` from it.
 pub fn load_reference(path: &Path, robots_dir: Option<&Path>) -> Result<Vec<Scene>> {
     let text = read(path)?;
@@ -531,6 +533,9 @@ pub fn load_reference(path: &Path, robots_dir: Option<&Path>) -> Result<Vec<Scen
             .enumerate()
             .map(|(i, c)| c.check(&ctx, &at(&format!("robot_capsules[{i}]"))))
             .collect::<Result<Vec<_>>>()?;
+        for link in &mut chain.links {
+            link.colliders.clear();
+        }
         apply_capsules(&ctx, &mut chain, &capsules)?;
         scenes.push(Scene {
             path: path.to_path_buf(),
