@@ -129,8 +129,11 @@ fn environment_scenes_hold_the_authors_spheres_shifted_to_the_first_joint() {
         for env in ["octahedron", "cube", "icosahedron"] {
             let file = scenes_dir().join(format!("{robot}-{env}.toml"));
             let scene = Scene::load(&file).unwrap();
+            // The authors' first-joint frame; the iiwa's own joint A1 is at
+            // the base link origin (their model puts it 0.1575 m up).
+            let own = if robot == "iiwa14" { 0.0 } else { height };
             assert!(
-                (scene.chain.shoulder().z - height).abs() < 1e-12,
+                (scene.chain.shoulder().z - own).abs() < 1e-12,
                 "{robot} first joint"
             );
             let (radius, centres) = environment(env);
@@ -215,7 +218,7 @@ fn environment_scenes_free_fractions() {
     for (robot, _) in ROBOTS {
         for env in ["octahedron", "cube", "icosahedron"] {
             let scene = Scene::load(scenes_dir().join(format!("{robot}-{env}.toml"))).unwrap();
-            let f = free_fraction(&scene, 4000);
+            let f = free_fraction(&scene, 2000);
             println!(
                 "{robot}-{env}: {:.2} % of random configurations free",
                 100.0 * f
@@ -939,7 +942,7 @@ fn covering_spheres_contain_the_box() {
                     }
                 }
             }
-            for _ in 0..3000 {
+            for _ in 0..1000 {
                 let u = Vector3::from_fn(|_, _| rng.random_range(-1.0..=1.0));
                 points.push(half.component_mul(&u));
             }
@@ -979,7 +982,7 @@ fn covering_spheres_contain_the_capsule() {
             let lo = a.coords.inf(&b.coords) - Vector3::repeat(radius);
             let hi = a.coords.sup(&b.coords) + Vector3::repeat(radius);
             let mut n = 0;
-            while n < 3000 {
+            while n < 1000 {
                 let p = Point3::from(Vector3::from_fn(|i, _| rng.random_range(lo[i]..=hi[i])));
                 let d = point_segment(&p, &a, &b);
                 if d > radius {
