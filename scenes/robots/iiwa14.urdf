@@ -27,22 +27,22 @@
     <parent link="base_link"/>
     <child link="link_1"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-2.96705972839" upper="2.96705972839" effort="320" velocity="1.4835298642"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-2.9670597283903604" upper="2.9670597283903604" effort="320.0" velocity="1.4835298641951802"/>
   </joint>
   <!-- Base to shoulder: 0.36 m. -->
   <link name="link_1">
     <collision>
-      <origin xyz="-0.00021812 0 0.18" rpy="0 0.00121177718471 3.14159265359"/>
-      <geometry><capsule radius="0.09" length="0.360000264313"/></geometry>
+      <origin xyz="-0.00021812 0 0.18" rpy="0 0.0012117771847069026 3.141592653589793"/>
+      <geometry><capsule radius="0.09" length="0.36000026431287185"/></geometry>
     </collision>
   </link>
   <joint name="joint_a2" type="revolute">
     <parent link="link_1"/>
     <child link="link_2"/>
     <origin xyz="-0.00043624 0 0.36" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-2.09439510239" upper="2.09439510239" effort="320" velocity="1.4835298642"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-2.0943951023931953" upper="2.0943951023931953" effort="320.0" velocity="1.4835298641951802"/>
   </joint>
   <link name="link_2">
     <collision>
@@ -54,22 +54,22 @@
     <parent link="link_2"/>
     <child link="link_3"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-2.96705972839" upper="2.96705972839" effort="176" velocity="1.74532925199"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-2.9670597283903604" upper="2.9670597283903604" effort="176.0" velocity="1.7453292519943295"/>
   </joint>
   <!-- Shoulder to elbow: 0.42 m. -->
   <link name="link_3">
     <collision>
-      <origin xyz="0.00021812 0 0.21" rpy="0 0.00103866629302 0"/>
-      <geometry><capsule radius="0.08" length="0.420000226554"/></geometry>
+      <origin xyz="0.00021812 0 0.21" rpy="0 0.0010386662930248897 0"/>
+      <geometry><capsule radius="0.08" length="0.42000022655391217"/></geometry>
     </collision>
   </link>
   <joint name="joint_a4" type="revolute">
     <parent link="link_3"/>
     <child link="link_4"/>
     <origin xyz="0.00043624 0 0.42" rpy="0 0 0"/>
-    <axis xyz="0 -1 0"/>
-    <limit lower="-2.09439510239" upper="2.09439510239" effort="176" velocity="1.308996939"/>
+    <axis xyz="0 -1.0 0"/>
+    <limit lower="-2.0943951023931953" upper="2.0943951023931953" effort="176.0" velocity="1.3089969389957472"/>
   </joint>
   <link name="link_4">
     <collision>
@@ -81,8 +81,8 @@
     <parent link="link_4"/>
     <child link="link_5"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-2.96705972839" upper="2.96705972839" effort="110" velocity="2.26892802759"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-2.9670597283903604" upper="2.9670597283903604" effort="110.0" velocity="2.2689280275926285"/>
   </joint>
   <!-- Elbow to wrist: 0.4 m. -->
   <link name="link_5">
@@ -95,8 +95,8 @@
     <parent link="link_5"/>
     <child link="link_6"/>
     <origin xyz="0 0 0.4" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-2.09439510239" upper="2.09439510239" effort="40" velocity="2.35619449019"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-2.0943951023931953" upper="2.0943951023931953" effort="40.0" velocity="2.356194490192345"/>
   </joint>
   <link name="link_6">
     <collision>
@@ -108,8 +108,8 @@
     <parent link="link_6"/>
     <child link="link_7"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-3.05432619099" upper="3.05432619099" effort="40" velocity="2.35619449019"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-3.0543261909900763" upper="3.0543261909900763" effort="40.0" velocity="2.356194490192345"/>
   </joint>
   <!-- Wrist to flange: 0.126 m. -->
   <link name="link_7">

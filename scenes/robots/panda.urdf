@@ -37,8 +37,8 @@
     <parent link="panda_link0"/>
     <child link="panda_link1"/>
     <origin xyz="0 0 0.333" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-2.8973" upper="2.8973" effort="87" velocity="2.175"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-2.8973" upper="2.8973" effort="87.0" velocity="2.175"/>
   </joint>
   <link name="panda_link1">
     <collision>
@@ -49,51 +49,51 @@
   <joint name="panda_joint2" type="revolute">
     <parent link="panda_link1"/>
     <child link="panda_link2"/>
-    <origin xyz="0 0 0" rpy="-1.57079632679 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-1.7628" upper="1.7628" effort="87" velocity="2.175"/>
+    <origin xyz="0 0 0" rpy="-1.5707963267948966 0 0"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-1.7628" upper="1.7628" effort="87.0" velocity="2.175"/>
   </joint>
   <!-- Shoulder to elbow: d3 = 0.316. -->
   <link name="panda_link2">
     <collision>
-      <origin xyz="0 -0.158 0" rpy="0 1.57079632679 -1.57079632679"/>
+      <origin xyz="0 -0.158 0" rpy="0 1.5707963267948966 -1.5707963267948966"/>
       <geometry><capsule radius="0.07" length="0.316"/></geometry>
     </collision>
   </link>
   <joint name="panda_joint3" type="revolute">
     <parent link="panda_link2"/>
     <child link="panda_link3"/>
-    <origin xyz="0 -0.316 0" rpy="1.57079632679 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-2.8973" upper="2.8973" effort="87" velocity="2.175"/>
+    <origin xyz="0 -0.316 0" rpy="1.5707963267948966 0 0"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-2.8973" upper="2.8973" effort="87.0" velocity="2.175"/>
   </joint>
   <!-- Elbow offset a4 = 0.0825. -->
   <link name="panda_link3">
     <collision>
-      <origin xyz="0.04125 0 0" rpy="0 1.57079632679 0"/>
+      <origin xyz="0.04125 0 0" rpy="0 1.5707963267948966 0"/>
       <geometry><capsule radius="0.07" length="0.0825"/></geometry>
     </collision>
   </link>
   <joint name="panda_joint4" type="revolute">
     <parent link="panda_link3"/>
     <child link="panda_link4"/>
-    <origin xyz="0.0825 0 0" rpy="1.57079632679 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-3.0718" upper="-0.0698" effort="87" velocity="2.175"/>
+    <origin xyz="0.0825 0 0" rpy="1.5707963267948966 0 0"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-3.0718" upper="-0.0698" effort="87.0" velocity="2.175"/>
   </joint>
   <!-- Elbow to wrist: a5 = -0.0825, d5 = 0.384. -->
   <link name="panda_link4">
     <collision>
-      <origin xyz="-0.04125 0.192 0" rpy="0 1.57079632679 1.78242313556"/>
-      <geometry><capsule radius="0.07" length="0.392762332715"/></geometry>
+      <origin xyz="-0.04125 0.192 0" rpy="0 1.5707963267948966 1.7824231355605265"/>
+      <geometry><capsule radius="0.07" length="0.39276233271534583"/></geometry>
     </collision>
   </link>
   <joint name="panda_joint5" type="revolute">
     <parent link="panda_link4"/>
     <child link="panda_link5"/>
-    <origin xyz="-0.0825 0.384 0" rpy="-1.57079632679 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-2.8973" upper="2.8973" effort="12" velocity="2.61"/>
+    <origin xyz="-0.0825 0.384 0" rpy="-1.5707963267948966 0 0"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-2.8973" upper="2.8973" effort="12.0" velocity="2.61"/>
   </joint>
   <link name="panda_link5">
     <collision>
@@ -104,23 +104,23 @@
   <joint name="panda_joint6" type="revolute">
     <parent link="panda_link5"/>
     <child link="panda_link6"/>
-    <origin xyz="0 0 0" rpy="1.57079632679 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-0.0175" upper="3.7525" effort="12" velocity="2.61"/>
+    <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-0.0175" upper="3.7525" effort="12.0" velocity="2.61"/>
   </joint>
   <!-- Wrist offset a7 = 0.088. -->
   <link name="panda_link6">
     <collision>
-      <origin xyz="0.044 0 0" rpy="0 1.57079632679 0"/>
+      <origin xyz="0.044 0 0" rpy="0 1.5707963267948966 0"/>
       <geometry><capsule radius="0.06" length="0.088"/></geometry>
     </collision>
   </link>
   <joint name="panda_joint7" type="revolute">
     <parent link="panda_link6"/>
     <child link="panda_link7"/>
-    <origin xyz="0.088 0 0" rpy="1.57079632679 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-2.8973" upper="2.8973" effort="12" velocity="2.61"/>
+    <origin xyz="0.088 0 0" rpy="1.5707963267948966 0 0"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-2.8973" upper="2.8973" effort="12.0" velocity="2.61"/>
   </joint>
   <!-- Flange distance d = 0.107. -->
   <link name="panda_link7">

@@ -37,35 +37,35 @@
     <parent link="base_link"/>
     <child link="shoulder_link"/>
     <origin xyz="0 0 0.1273" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-6.28318530718" upper="6.28318530718" effort="330" velocity="2.09439510239"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-6.283185307179586" upper="6.283185307179586" effort="330.0" velocity="2.0943951023931953"/>
   </joint>
   <link name="shoulder_link">
     <collision>
-      <origin xyz="0 0.1104705 0" rpy="0 1.57079632679 1.57079632679"/>
+      <origin xyz="0 0.1104705 0" rpy="0 1.5707963267948966 1.5707963267948966"/>
       <geometry><capsule radius="0.09" length="0.220941"/></geometry>
     </collision>
   </link>
   <joint name="shoulder_lift_joint" type="revolute">
     <parent link="shoulder_link"/>
     <child link="upper_arm_link"/>
-    <origin xyz="0 0.220941 0" rpy="0 1.57079632679 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-6.28318530718" upper="6.28318530718" effort="330" velocity="2.09439510239"/>
+    <origin xyz="0 0.220941 0" rpy="0 1.5707963267948966 0"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-6.283185307179586" upper="6.283185307179586" effort="330.0" velocity="2.0943951023931953"/>
   </joint>
   <!-- Upper arm: |a2| = 0.612 along its z axis. -->
   <link name="upper_arm_link">
     <collision>
-      <origin xyz="0 -0.08595 0.306" rpy="0 0.273826721119 -1.57079632679"/>
-      <geometry><capsule radius="0.075" length="0.635683576947"/></geometry>
+      <origin xyz="0 -0.08595 0.306" rpy="0 0.27382672111878986 -1.5707963267948966"/>
+      <geometry><capsule radius="0.075" length="0.6356835769468958"/></geometry>
     </collision>
   </link>
   <joint name="elbow_joint" type="revolute">
     <parent link="upper_arm_link"/>
     <child link="forearm_link"/>
     <origin xyz="0 -0.1719 0.612" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-3.14159265359" upper="3.14159265359" effort="150" velocity="3.14159265359"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="150.0" velocity="3.141592653589793"/>
   </joint>
   <!-- Forearm: |a3| = 0.5723 along its z axis. -->
   <link name="forearm_link">
@@ -77,13 +77,13 @@
   <joint name="wrist_1_joint" type="revolute">
     <parent link="forearm_link"/>
     <child link="wrist_1_link"/>
-    <origin xyz="0 0 0.5723" rpy="0 1.57079632679 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-6.28318530718" upper="6.28318530718" effort="56" velocity="3.14159265359"/>
+    <origin xyz="0 0 0.5723" rpy="0 1.5707963267948966 0"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-6.283185307179586" upper="6.283185307179586" effort="56.0" velocity="3.141592653589793"/>
   </joint>
   <link name="wrist_1_link">
     <collision>
-      <origin xyz="0 0.05745 0" rpy="0 1.57079632679 1.57079632679"/>
+      <origin xyz="0 0.05745 0" rpy="0 1.5707963267948966 1.5707963267948966"/>
       <geometry><capsule radius="0.06" length="0.1149"/></geometry>
     </collision>
   </link>
@@ -91,8 +91,8 @@
     <parent link="wrist_1_link"/>
     <child link="wrist_2_link"/>
     <origin xyz="0 0.1149 0" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-6.28318530718" upper="6.28318530718" effort="56" velocity="3.14159265359"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-6.283185307179586" upper="6.283185307179586" effort="56.0" velocity="3.141592653589793"/>
   </joint>
   <!-- d5 = 0.1157 -->
   <link name="wrist_2_link">
@@ -105,34 +105,34 @@
     <parent link="wrist_2_link"/>
     <child link="wrist_3_link"/>
     <origin xyz="0 0 0.1157" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-6.28318530718" upper="6.28318530718" effort="56" velocity="3.14159265359"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-6.283185307179586" upper="6.283185307179586" effort="56.0" velocity="3.141592653589793"/>
   </joint>
   <!-- d6 = 0.0922 -->
   <link name="wrist_3_link">
     <collision>
-      <origin xyz="0 0.0461 0" rpy="0 1.57079632679 1.57079632679"/>
+      <origin xyz="0 0.0461 0" rpy="0 1.5707963267948966 1.5707963267948966"/>
       <geometry><capsule radius="0.05" length="0.0922"/></geometry>
     </collision>
   </link>
   <joint name="ee_fixed_joint" type="fixed">
     <parent link="wrist_3_link"/>
     <child link="ee_link"/>
-    <origin xyz="0 0.0922 0" rpy="0 0 1.57079632679"/>
+    <origin xyz="0 0.0922 0" rpy="0 0 1.5707963267948966"/>
   </joint>
   <!-- End-effector frame of ur_description: x along the flange normal. -->
   <link name="ee_link"/>
   <joint name="wrist_3_link-tool0_fixed_joint" type="fixed">
     <parent link="wrist_3_link"/>
     <child link="tool0"/>
-    <origin xyz="0 0.0922 0" rpy="-1.57079632679 0 0"/>
+    <origin xyz="0 0.0922 0" rpy="-1.5707963267948966 0 0"/>
   </joint>
   <!-- ROS-Industrial tool flange frame: z along the flange normal. -->
   <link name="tool0"/>
   <joint name="base_link-base_fixed_joint" type="fixed">
     <parent link="base_link"/>
     <child link="base"/>
-    <origin xyz="0 0 0" rpy="0 0 -3.14159265359"/>
+    <origin xyz="0 0 0" rpy="0 0 -3.141592653589793"/>
   </joint>
   <!-- ROS-Industrial base frame (the controller's base, rotated by pi about z). -->
   <link name="base"/>
