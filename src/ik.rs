@@ -197,6 +197,12 @@ impl Solver {
         self.model.graph(kind)
     }
 
+    /// Builds the graph for goals of `goal`'s kind now rather than on the
+    /// first solve (so that a timed solve does not include it).
+    pub fn prepare(&self, goal: &Goal) {
+        self.model.graph(GoalKind::of(goal));
+    }
+
     /// Solves for `goal` starting from the zero configuration.
     pub fn solve(&mut self, goal: &Goal) -> Solution {
         let zero = vec![0.0; self.chain().dof()];

@@ -11,6 +11,7 @@ pub mod recover;
 pub mod collision;
 pub mod polish;
 pub mod ik;
+pub mod eval;
 
 pub use error::{Error, Result};
 pub use robot::{Chain, ChainKind, Collider, Joint, Limits, Link, Shape};
