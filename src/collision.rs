@@ -1,11 +1,55 @@
 //! Exact collision checks with parry3d: link shapes against obstacles (and,
 //! optionally, against each other).
 //!
-//! (API fixed; implementation in progress.)
+//! The scheme: [`resolve_colliders`] first turns a chain's mesh colliders into
+//! convex hulls (STL or OBJ files found next to the URDF) and gives every link
+//! left without geometry a capsule around its segment. [`CollisionModel::new`]
+//! then builds one parry shape per collider, placed in its *body* frame (link
+//! offset, collider origin and parry's axis conventions folded together), and
+//! one per obstacle, placed in the base frame; it also lists the link pairs to
+//! test for self-collision (links whose bodies are two or more joints apart).
+//! A query takes the chain's body frames, places every link shape by one pose
+//! product, and measures each pair's *signed* distance: positive is the gap,
+//! negative the penetration depth. Pairs with a ball, and capsule–capsule
+//! pairs, have closed forms on parry's segment primitives; every other pair
+//! goes through parry's GJK, with EPA for penetration (its buffers are kept per
+//! thread, so a query does not allocate) and a bounding-sphere test first to
+//! skip pairs that cannot matter. parry 0.31 works in glam; conversions happen
+//! at this module's boundary and only nalgebra types are public.
+//!
+//! ```
+//! use edmik::collision::{CollisionModel, CollisionSettings, Other, resolve_colliders};
+//! use edmik::nalgebra::{Isometry3, Point3};
+//! use edmik::{Chain, Obstacle};
+//!
+//! let mut chain = Chain::planar(3);
+//! let settings = CollisionSettings::default();
+//! resolve_colliders(&mut chain, &settings); // unit capsules of radius 0.05
+//! let ball = Obstacle::Sphere { center: Point3::new(1.5, 0.3, 0.0), radius: 0.1 };
+//! let model = CollisionModel::new(&chain, &[ball], &settings);
+//! let mut frames = vec![Isometry3::identity(); chain.dof() + 1];
+//! chain.body_frames(&[0.0, 0.0, 0.0], &mut frames);
+//! let c = model.clearance(&chain, &frames).unwrap();
+//! assert!((c.distance - 0.15).abs() < 1e-12);
+//! assert_eq!(c.other, Other::Obstacle(0));
+//! ```
 
-use nalgebra::{Isometry3, Point3, Vector3};
+use std::cell::RefCell;
+use std::path::{Path, PathBuf};
 
-use crate::robot::Chain;
+use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
+use parry3d_f64::math::{Pose, Real, Rotation, Vector};
+use parry3d_f64::query::PointQuery;
+use parry3d_f64::query::details::{
+    closest_points_segment_segment_with_locations_nD, contact_convex_polyhedron_ball,
+};
+use parry3d_f64::query::epa::EPA;
+use parry3d_f64::query::gjk::{self, CsoPoint, GJKResult, VoronoiSimplex};
+use parry3d_f64::shape::{
+    Ball, Capsule, ConvexPolyhedron, Cuboid, Cylinder, Segment, Shape as ParryShape, SupportMap,
+};
+
+use crate::robot::{Chain, Collider, Shape};
 use crate::scene::Obstacle;
 
 /// Settings of the collision model.
@@ -64,36 +108,403 @@ pub struct Clearance {
     pub other: Other,
 }
 
+// ---------------------------------------------------------------------------
+// Resolving colliders: meshes to hulls, fallback capsules.
+// ---------------------------------------------------------------------------
+
 /// Loads mesh colliders as convex hulls where their file is found, and gives
 /// every link without usable geometry a capsule of `settings.default_radius`
 /// around its segment. Returns the names of the links that fell back.
+///
+/// Mesh files: `package://pkg/rest` is looked up as `pkg/rest` and as `rest`
+/// in `chain.source_dir` and each of its ancestors; `file://` and absolute
+/// paths are taken as they are; other relative paths are relative to
+/// `chain.source_dir`. STL (binary or ASCII) and OBJ (`v` lines) are read;
+/// any other format, a missing file, or a mesh whose points span no volume
+/// counts as not found, and the collider is dropped. Hull points are scaled
+/// by the mesh's scale.
+///
+/// Fallback: a link left with no collider gets `Shape::Segment` from its
+/// origin to the origin of the next frame along the chain (later links, then
+/// the chain's tip frame) that is elsewhere, expressed in the link's frame —
+/// provided that point is rigidly attached to the link (a point that a joint
+/// in between would swing around is not a segment of this link). Otherwise,
+/// or for the last link, the segment has both ends at the origin: a ball.
 pub fn resolve_colliders(chain: &mut Chain, settings: &CollisionSettings) -> Vec<String> {
-    let _ = (chain, settings);
-    todo!()
+    let source_dir = chain.source_dir.clone();
+    for link in &mut chain.links {
+        let colliders = std::mem::take(&mut link.colliders);
+        link.colliders = colliders
+            .into_iter()
+            .filter_map(|c| match &c.shape {
+                Shape::Mesh { filename, scale } => {
+                    let path = resolve_mesh_path(filename, source_dir.as_deref())?;
+                    let points = load_hull(&path, *scale)?;
+                    Some(Collider {
+                        origin: c.origin,
+                        shape: Shape::Hull { points },
+                    })
+                }
+                _ => Some(c),
+            })
+            .collect();
+    }
+
+    let empty: Vec<usize> = (0..chain.links.len())
+        .filter(|&i| chain.links[i].colliders.is_empty())
+        .collect();
+    if empty.is_empty() {
+        return Vec::new();
+    }
+    // Frame origins at two configurations: a point fixed to a link has the
+    // same place in the link's frame at both.
+    let n = chain.dof();
+    let mut frames0 = vec![Isometry3::identity(); n + 1];
+    let mut frames1 = vec![Isometry3::identity(); n + 1];
+    chain.body_frames(&vec![0.0; n], &mut frames0);
+    let q1: Vec<f64> = (0..n).map(|k| 0.7 + 0.3 * (k % 5) as f64).collect();
+    chain.body_frames(&q1, &mut frames1);
+    let origin_of = |frames: &[Isometry3<f64>], j: usize| -> Isometry3<f64> {
+        if j < chain.links.len() {
+            chain.link_pose(frames, j)
+        } else {
+            chain.tip_pose(frames)
+        }
+    };
+
+    let ends: Vec<(usize, Point3<f64>)> = empty
+        .into_iter()
+        .map(|i| {
+            let (pose0, pose1) = (origin_of(&frames0, i), origin_of(&frames1, i));
+            let mut b = Point3::origin();
+            for j in i + 1..=chain.links.len() {
+                let p0 = pose0.inverse_transform_point(&Point3::from(
+                    origin_of(&frames0, j).translation.vector,
+                ));
+                if p0.coords.norm() <= 1e-9 {
+                    continue;
+                }
+                let p1 = pose1.inverse_transform_point(&Point3::from(
+                    origin_of(&frames1, j).translation.vector,
+                ));
+                if (p1 - p0).norm() <= 1e-9 {
+                    b = p0;
+                }
+                break;
+            }
+            (i, b)
+        })
+        .collect();
+    let mut fell_back = Vec::with_capacity(ends.len());
+    for (i, b) in ends {
+        let link = &mut chain.links[i];
+        link.colliders.push(Collider {
+            origin: Isometry3::identity(),
+            shape: Shape::Segment {
+                a: [0.0; 3],
+                b: b.coords.into(),
+                radius: settings.default_radius,
+            },
+        });
+        fell_back.push(link.name.clone());
+    }
+    fell_back
+}
+
+/// The file a URDF mesh name refers to, if it exists.
+fn resolve_mesh_path(filename: &str, source_dir: Option<&Path>) -> Option<PathBuf> {
+    let found = |p: PathBuf| p.is_file().then_some(p);
+    if let Some(rest) = filename.strip_prefix("package://") {
+        let dir = source_dir?;
+        let tail = rest.split_once('/').map(|(_, t)| t);
+        for d in dir.ancestors() {
+            if let Some(p) = found(d.join(rest)) {
+                return Some(p);
+            }
+            if let Some(p) = tail.and_then(|t| found(d.join(t))) {
+                return Some(p);
+            }
+        }
+        return None;
+    }
+    let name = filename.strip_prefix("file://").unwrap_or(filename);
+    let path = Path::new(name);
+    if path.is_absolute() {
+        return found(path.to_path_buf());
+    }
+    match source_dir {
+        Some(dir) => found(dir.join(path)),
+        None => found(path.to_path_buf()),
+    }
+}
+
+/// Vertices of the convex hull of a mesh file's points, scaled; `None` when
+/// the file cannot be read or parsed or its points span no volume.
+fn load_hull(path: &Path, scale: [f64; 3]) -> Option<Vec<[f64; 3]>> {
+    let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+    let bytes = std::fs::read(path).ok()?;
+    let points = match ext.as_str() {
+        "stl" => stl_points(&bytes)?,
+        "obj" => obj_points(std::str::from_utf8(&bytes).ok()?),
+        _ => return None,
+    };
+    let points: Vec<Vector> = points
+        .iter()
+        .map(|p| Vector::new(p[0] * scale[0], p[1] * scale[1], p[2] * scale[2]))
+        .filter(|p| p.is_finite())
+        .collect();
+    let hull = ConvexPolyhedron::from_convex_hull(&points)?;
+    Some(hull.points().iter().map(|p| p.to_array()).collect())
+}
+
+/// The vertices of an STL file, binary or ASCII.
+fn stl_points(bytes: &[u8]) -> Option<Vec<[f64; 3]>> {
+    if bytes.len() >= 84 {
+        let count = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize;
+        if count.checked_mul(50).and_then(|b| b.checked_add(84)) == Some(bytes.len()) {
+            let mut points = Vec::with_capacity(3 * count);
+            for tri in bytes[84..].chunks_exact(50) {
+                for v in 0..3 {
+                    let at = 12 + 12 * v;
+                    let f = |k: usize| {
+                        let s = at + 4 * k;
+                        f32::from_le_bytes([tri[s], tri[s + 1], tri[s + 2], tri[s + 3]]) as f64
+                    };
+                    points.push([f(0), f(1), f(2)]);
+                }
+            }
+            return Some(points);
+        }
+    }
+    let text = std::str::from_utf8(bytes).ok()?;
+    if !text.trim_start().starts_with("solid") {
+        return None;
+    }
+    Some(
+        text.lines()
+            .filter_map(|l| parse_xyz(l.trim_start().strip_prefix("vertex")?))
+            .collect(),
+    )
+}
+
+/// The vertices (`v x y z` lines) of an OBJ file.
+fn obj_points(text: &str) -> Vec<[f64; 3]> {
+    text.lines()
+        .filter_map(|l| parse_xyz(l.trim_start().strip_prefix("v ")?))
+        .collect()
+}
+
+fn parse_xyz(s: &str) -> Option<[f64; 3]> {
+    let mut it = s.split_whitespace().map(str::parse::<f64>);
+    Some([it.next()?.ok()?, it.next()?.ok()?, it.next()?.ok()?])
+}
+
+// ---------------------------------------------------------------------------
+// The model.
+// ---------------------------------------------------------------------------
+
+/// A parry shape.
+#[derive(Clone)]
+enum Geom {
+    Ball(Ball),
+    Capsule(Capsule),
+    Cuboid(Cuboid),
+    Cylinder(Cylinder),
+    Hull(ConvexPolyhedron),
+}
+
+impl Geom {
+    fn support_map(&self) -> &dyn SupportMap {
+        match self {
+            Geom::Ball(s) => s,
+            Geom::Capsule(s) => s,
+            Geom::Cuboid(s) => s,
+            Geom::Cylinder(s) => s,
+            Geom::Hull(s) => s,
+        }
+    }
+
+    fn shape(&self) -> &dyn ParryShape {
+        match self {
+            Geom::Ball(s) => s,
+            Geom::Capsule(s) => s,
+            Geom::Cuboid(s) => s,
+            Geom::Cylinder(s) => s,
+            Geom::Hull(s) => s,
+        }
+    }
+}
+
+/// A shape at a fixed pose in some frame (a body frame for link parts, the
+/// base frame for obstacles), with its bounding sphere in its own frame.
+#[derive(Clone)]
+struct Part {
+    geom: Geom,
+    pose: Pose,
+    center: Vector,
+    radius: Real,
+}
+
+impl Part {
+    fn new(geom: Geom, pose: Pose) -> Part {
+        let sphere = geom.shape().compute_local_bounding_sphere();
+        Part {
+            geom,
+            pose,
+            center: sphere.center,
+            radius: sphere.radius,
+        }
+    }
+}
+
+/// A link's collider in its body frame.
+#[derive(Clone)]
+struct LinkPart {
+    part: Part,
+    link: usize,
+    body: usize,
+}
+
+/// A shape placed in the base frame for one query.
+struct Placed<'a> {
+    geom: &'a Geom,
+    pose: Pose,
+    /// Bounding sphere centre, base frame.
+    center: Vector,
+    radius: Real,
+}
+
+impl<'a> Placed<'a> {
+    fn new(part: &'a Part, pose: Pose) -> Placed<'a> {
+        Placed {
+            geom: &part.geom,
+            center: pose * part.center,
+            radius: part.radius,
+            pose,
+        }
+    }
+
+    /// The capsule's segment in the base frame.
+    fn segment(&self, c: &Capsule) -> Segment {
+        Segment::new(self.pose * c.segment.a, self.pose * c.segment.b)
+    }
+}
+
+/// Signed distance of a pair, the witness point on the first shape and the
+/// unit normal pointing from the first shape toward the second (base frame).
+#[derive(Clone, Copy)]
+struct Hit {
+    dist: Real,
+    point1: Vector,
+    normal1: Vector,
+}
+
+thread_local! {
+    /// EPA buffers, reused so that penetration queries do not allocate.
+    static EPA_BUFFERS: RefCell<EPA> = RefCell::new(EPA::new());
 }
 
 /// parry shapes of a chain's links and a scene's obstacles.
 #[derive(Clone)]
-pub struct CollisionModel {}
+pub struct CollisionModel {
+    links: Vec<LinkPart>,
+    obstacles: Vec<Part>,
+    /// Self-collision pairs, as indices into `links` (first < second).
+    self_pairs: Vec<(usize, usize)>,
+}
 
 impl CollisionModel {
     /// Builds the model. The chain's colliders should be resolved first
-    /// ([`resolve_colliders`]).
+    /// ([`resolve_colliders`]): unloaded meshes are skipped, as are hulls
+    /// whose points span no volume.
     pub fn new(chain: &Chain, obstacles: &[Obstacle], settings: &CollisionSettings) -> Self {
-        let _ = (chain, obstacles, settings);
-        todo!()
+        let mut links = Vec::new();
+        for (index, link) in chain.links.iter().enumerate() {
+            for c in &link.colliders {
+                if let Some((geom, local)) = collider_geom(c) {
+                    links.push(LinkPart {
+                        part: Part::new(geom, to_pose(&(link.offset * c.origin)) * local),
+                        link: index,
+                        body: link.body,
+                    });
+                }
+            }
+        }
+        let obstacles = obstacles.iter().map(obstacle_part).collect();
+        let mut self_pairs = Vec::new();
+        if settings.self_collision {
+            for (i, a) in links.iter().enumerate() {
+                for (j, b) in links.iter().enumerate().skip(i + 1) {
+                    if a.body.abs_diff(b.body) >= 2 {
+                        self_pairs.push((i, j));
+                    }
+                }
+            }
+        }
+        CollisionModel {
+            links,
+            obstacles,
+            self_pairs,
+        }
+    }
+
+    /// Number of pairs a query measures: link shapes times obstacles, plus
+    /// the self-collision pairs.
+    pub fn pair_count(&self) -> usize {
+        self.links.len() * self.obstacles.len() + self.self_pairs.len()
     }
 
     /// The smallest clearance over all link/obstacle pairs (and non-adjacent
     /// link pairs with self-collision on), given the chain's body frames
     /// ([`Chain::body_frames`]). `None` when there is nothing to check.
     pub fn clearance(&self, chain: &Chain, frames: &[Isometry3<f64>]) -> Option<Clearance> {
-        let _ = (chain, frames);
-        todo!()
+        let _ = chain;
+        let mut best: Option<Clearance> = None;
+        let mut cutoff = Real::INFINITY;
+        let mut consider = |hit: Option<Hit>, link: usize, other: Other, cutoff: &mut Real| {
+            if let Some(h) = hit {
+                if best.is_none_or(|b| h.dist < b.distance) {
+                    best = Some(Clearance {
+                        distance: h.dist,
+                        link,
+                        other,
+                    });
+                    *cutoff = h.dist;
+                }
+            }
+        };
+        for lp in &self.links {
+            let p1 = self.place(lp, frames);
+            for (k, obstacle) in self.obstacles.iter().enumerate() {
+                let p2 = Placed::new(obstacle, obstacle.pose);
+                consider(
+                    signed(&p1, &p2, cutoff),
+                    lp.link,
+                    Other::Obstacle(k),
+                    &mut cutoff,
+                );
+            }
+        }
+        for &(i, j) in &self.self_pairs {
+            let (a, b) = (&self.links[i], &self.links[j]);
+            let (p1, p2) = (self.place(a, frames), self.place(b, frames));
+            consider(
+                signed(&p1, &p2, cutoff),
+                a.link,
+                Other::Link(b.link),
+                &mut cutoff,
+            );
+        }
+        best
     }
 
     /// Every pair closer than `influence`, with witness points and normals,
-    /// appended to `out` (cleared first).
+    /// appended to `out` (cleared first). Self-collision pairs are reported
+    /// from the side of the link that comes first in `chain.links`, with the
+    /// other link as [`Other::Link`].
+    ///
+    /// The linearised clearance of a pair is `distance + normalᵀ·δpoint`
+    /// for a small displacement `δpoint` of the link's witness point.
     pub fn contacts(
         &self,
         chain: &Chain,
@@ -101,7 +512,241 @@ impl CollisionModel {
         influence: f64,
         out: &mut Vec<Contact>,
     ) {
-        let _ = (chain, frames, influence, out);
-        todo!()
+        let _ = chain;
+        out.clear();
+        let mut push = |hit: Option<Hit>, link: usize, other: Other| {
+            if let Some(h) = hit.filter(|h| h.dist < influence) {
+                out.push(Contact {
+                    link,
+                    other,
+                    distance: h.dist,
+                    point: Point3::new(h.point1.x, h.point1.y, h.point1.z),
+                    normal: -Vector3::new(h.normal1.x, h.normal1.y, h.normal1.z),
+                });
+            }
+        };
+        for lp in &self.links {
+            let p1 = self.place(lp, frames);
+            for (k, obstacle) in self.obstacles.iter().enumerate() {
+                let p2 = Placed::new(obstacle, obstacle.pose);
+                push(signed(&p1, &p2, influence), lp.link, Other::Obstacle(k));
+            }
+        }
+        for &(i, j) in &self.self_pairs {
+            let (a, b) = (&self.links[i], &self.links[j]);
+            let (p1, p2) = (self.place(a, frames), self.place(b, frames));
+            push(signed(&p1, &p2, influence), a.link, Other::Link(b.link));
+        }
+    }
+
+    fn place<'a>(&'a self, lp: &'a LinkPart, frames: &[Isometry3<f64>]) -> Placed<'a> {
+        Placed::new(&lp.part, to_pose(&frames[lp.body]) * lp.part.pose)
+    }
+}
+
+/// The parry shape of a collider and its pose in the collider's frame
+/// (cylinders are turned from parry's y axis onto URDF's z axis).
+fn collider_geom(c: &Collider) -> Option<(Geom, Pose)> {
+    let id = Pose::IDENTITY;
+    Some(match &c.shape {
+        Shape::Sphere { radius } => (Geom::Ball(Ball::new(*radius)), id),
+        Shape::Box { size } => (
+            Geom::Cuboid(Cuboid::new(Vector::from_array(*size) * 0.5)),
+            id,
+        ),
+        Shape::Cylinder { radius, length } => (
+            Geom::Cylinder(Cylinder::new(0.5 * length, *radius)),
+            Pose::from_rotation(Rotation::from_rotation_x(std::f64::consts::FRAC_PI_2)),
+        ),
+        Shape::Capsule { radius, length } => {
+            (Geom::Capsule(Capsule::new_z(0.5 * length, *radius)), id)
+        }
+        Shape::Segment { a, b, radius } => (
+            Geom::Capsule(Capsule::new(
+                Vector::from_array(*a),
+                Vector::from_array(*b),
+                *radius,
+            )),
+            id,
+        ),
+        Shape::Hull { points } => {
+            let points: Vec<Vector> = points.iter().map(|p| Vector::from_array(*p)).collect();
+            (Geom::Hull(ConvexPolyhedron::from_convex_hull(&points)?), id)
+        }
+        Shape::Mesh { .. } => return None,
+    })
+}
+
+/// The parry shape of an obstacle, at its pose in the base frame.
+fn obstacle_part(o: &Obstacle) -> Part {
+    match o {
+        Obstacle::Sphere { center, radius } => Part::new(
+            Geom::Ball(Ball::new(*radius)),
+            Pose::from_translation(vec(&center.coords)),
+        ),
+        Obstacle::Box {
+            center,
+            half_extents,
+            rotation,
+        } => Part::new(
+            Geom::Cuboid(Cuboid::new(vec(half_extents))),
+            Pose::from_parts(vec(&center.coords), rot(rotation)),
+        ),
+        Obstacle::Capsule { a, b, radius } => Part::new(
+            Geom::Capsule(Capsule::new(vec(&a.coords), vec(&b.coords), *radius)),
+            Pose::IDENTITY,
+        ),
+    }
+}
+
+fn vec(v: &Vector3<f64>) -> Vector {
+    Vector::new(v.x, v.y, v.z)
+}
+
+fn rot(q: &UnitQuaternion<f64>) -> Rotation {
+    let c = &q.coords;
+    Rotation::from_xyzw(c.x, c.y, c.z, c.w)
+}
+
+fn to_pose(iso: &Isometry3<f64>) -> Pose {
+    Pose::from_parts(vec(&iso.translation.vector), rot(&iso.rotation))
+}
+
+// ---------------------------------------------------------------------------
+// Pair queries.
+// ---------------------------------------------------------------------------
+
+/// Signed distance between two placed shapes. Pairs that need GJK are first
+/// tested on their bounding spheres, and skipped (`None`) when they cannot be
+/// closer than `cutoff`.
+fn signed(p1: &Placed, p2: &Placed, cutoff: Real) -> Option<Hit> {
+    match (p1.geom, p2.geom) {
+        (Geom::Ball(b1), Geom::Ball(b2)) => Some(ball_ball(
+            p1.pose.translation,
+            b1.radius,
+            p2.pose.translation,
+            b2.radius,
+        )),
+        (_, Geom::Ball(b2)) => Some(shape_ball(p1, p2.pose.translation, b2.radius)),
+        (Geom::Ball(b1), _) => {
+            // Measured from the other shape, then turned around.
+            let c1 = p1.pose.translation;
+            let h = shape_ball(p2, c1, b1.radius);
+            let normal1 = -h.normal1;
+            Some(Hit {
+                dist: h.dist,
+                point1: c1 + normal1 * b1.radius,
+                normal1,
+            })
+        }
+        (Geom::Capsule(c1), Geom::Capsule(c2)) => {
+            capsule_capsule(p1.segment(c1), c1.radius, p2.segment(c2), c2.radius)
+                .or_else(|| general(p1, p2, cutoff))
+        }
+        _ => general(p1, p2, cutoff),
+    }
+}
+
+fn ball_ball(c1: Vector, r1: Real, c2: Vector, r2: Real) -> Hit {
+    let (n, len) = (c2 - c1).normalize_and_length();
+    let normal1 = if len > Real::EPSILON { n } else { Vector::X };
+    Hit {
+        dist: len - r1 - r2,
+        point1: c1 + normal1 * r1,
+        normal1,
+    }
+}
+
+/// A convex shape against a ball of centre `c` (base frame) and radius `r`.
+fn shape_ball(p1: &Placed, c: Vector, r: Real) -> Hit {
+    if let Geom::Capsule(cap) = p1.geom {
+        // The closed form on parry's segment projection.
+        let seg = p1.segment(cap);
+        let q = seg.project_local_point(c, true).point;
+        let (n, len) = (c - q).normalize_and_length();
+        let normal1 = if len > Real::EPSILON {
+            n
+        } else {
+            seg.direction()
+                .map_or(Vector::X, |d| d.any_orthonormal_vector())
+        };
+        return Hit {
+            dist: len - cap.radius - r,
+            point1: q + normal1 * cap.radius,
+            normal1,
+        };
+    }
+    let pos12 = Pose::from_translation(p1.pose.inverse_transform_point(c));
+    let ball = Ball::new(r);
+    let contact = match p1.geom {
+        Geom::Cuboid(s) => contact_convex_polyhedron_ball(&pos12, s, &ball, Real::MAX),
+        Geom::Cylinder(s) => contact_convex_polyhedron_ball(&pos12, s, &ball, Real::MAX),
+        Geom::Hull(s) => contact_convex_polyhedron_ball(&pos12, s, &ball, Real::MAX),
+        Geom::Capsule(s) => contact_convex_polyhedron_ball(&pos12, s, &ball, Real::MAX),
+        Geom::Ball(s) => contact_convex_polyhedron_ball(&pos12, s, &ball, Real::MAX),
+    };
+    match contact {
+        Some(k) => Hit {
+            dist: k.dist,
+            point1: p1.pose * k.point1,
+            normal1: p1.pose.rotation * k.normal1,
+        },
+        // Not reached with an infinite prediction; a touching pair is the
+        // conservative answer.
+        None => fallback_hit(p1.center, c),
+    }
+}
+
+/// Two capsules from their segments' closest points; `None` when the
+/// segments cross (the depth then needs EPA).
+fn capsule_capsule(s1: Segment, r1: Real, s2: Segment, r2: Real) -> Option<Hit> {
+    let (l1, l2) = closest_points_segment_segment_with_locations_nD((&s1.a, &s1.b), (&s2.a, &s2.b));
+    let (q1, q2) = (s1.point_at(&l1), s2.point_at(&l2));
+    let (n, len) = (q2 - q1).normalize_and_length();
+    if len <= 1e-9 {
+        return None;
+    }
+    Some(Hit {
+        dist: len - r1 - r2,
+        point1: q1 + n * r1,
+        normal1: n,
+    })
+}
+
+/// Any two convex shapes: GJK, and EPA when they overlap.
+fn general(p1: &Placed, p2: &Placed, cutoff: Real) -> Option<Hit> {
+    if (p2.center - p1.center).length() - p1.radius - p2.radius >= cutoff {
+        return None;
+    }
+    let (g1, g2) = (p1.geom.support_map(), p2.geom.support_map());
+    let pos12 = p1.pose.inv_mul(&p2.pose);
+    let dir = pos12.translation.try_normalize().unwrap_or(Vector::X);
+    let mut simplex = VoronoiSimplex::new();
+    simplex.reset(CsoPoint::from_shapes(&pos12, g1, g2, dir));
+    let local = match gjk::closest_points(&pos12, g1, g2, Real::MAX, true, &mut simplex) {
+        GJKResult::ClosestPoints(a, b, n) => Some((a, b, n)),
+        GJKResult::Intersection => {
+            EPA_BUFFERS.with(|epa| epa.borrow_mut().closest_points(&pos12, g1, g2, &simplex))
+        }
+        _ => None,
+    };
+    Some(match local {
+        // `b` is the witness point on the second shape in the first's frame.
+        Some((a, b, n)) => Hit {
+            dist: (b - a).dot(n),
+            point1: p1.pose * a,
+            normal1: p1.pose.rotation * n,
+        },
+        None => fallback_hit(p1.center, p2.center),
+    })
+}
+
+/// When parry gives no answer (degenerate overlap): touching, with the normal
+/// between the bounding-sphere centres.
+fn fallback_hit(c1: Vector, c2: Vector) -> Hit {
+    Hit {
+        dist: 0.0,
+        point1: c1,
+        normal1: (c2 - c1).try_normalize().unwrap_or(Vector::X),
     }
 }
