@@ -324,6 +324,15 @@ impl Geom {
         }
     }
 
+    /// The shape without its rounding: a capsule is its segment grown by
+    /// its radius.
+    fn core(&self) -> (&dyn SupportMap, Real) {
+        match self {
+            Geom::Capsule(s) => (&s.segment, s.radius),
+            _ => (self.support_map(), 0.0),
+        }
+    }
+
     fn shape(&self) -> &dyn ParryShape {
         match self {
             Geom::Ball(s) => s,
@@ -639,10 +648,12 @@ fn signed(p1: &Placed, p2: &Placed, cutoff: Real) -> Option<Hit> {
                 normal1,
             })
         }
-        (Geom::Capsule(c1), Geom::Capsule(c2)) => {
-            capsule_capsule(p1.segment(c1), c1.radius, p2.segment(c2), c2.radius)
-                .or_else(|| general(p1, p2, cutoff))
-        }
+        (Geom::Capsule(c1), Geom::Capsule(c2)) => Some(capsule_capsule(
+            p1.segment(c1),
+            c1.radius,
+            p2.segment(c2),
+            c2.radius,
+        )),
         _ => general(p1, p2, cutoff),
     }
 }
@@ -693,32 +704,51 @@ fn shape_ball(p1: &Placed, c: Vector, r: Real) -> Hit {
         },
         // Not reached with an infinite prediction; a touching pair is the
         // conservative answer.
-        None => fallback_hit(p1.center, c),
+        None => Hit {
+            dist: 0.0,
+            point1: p1.center,
+            normal1: (c - p1.center).try_normalize().unwrap_or(Vector::X),
+        },
     }
 }
 
-/// Two capsules from their segments' closest points; `None` when the
-/// segments cross (the depth then needs EPA).
-fn capsule_capsule(s1: Segment, r1: Real, s2: Segment, r2: Real) -> Option<Hit> {
+/// Two capsules from their segments' closest points. Capsules are segments
+/// grown by their radii, so this is exact even when the segments cross: the
+/// segments' own overlap is flat and has no depth, and the depth is the sum
+/// of the radii.
+fn capsule_capsule(s1: Segment, r1: Real, s2: Segment, r2: Real) -> Hit {
     let (l1, l2) = closest_points_segment_segment_with_locations_nD((&s1.a, &s1.b), (&s2.a, &s2.b));
     let (q1, q2) = (s1.point_at(&l1), s2.point_at(&l2));
     let (n, len) = (q2 - q1).normalize_and_length();
-    if len <= 1e-9 {
-        return None;
-    }
-    Some(Hit {
+    let normal1 = if len > 1e-12 {
+        n
+    } else {
+        // Crossing: out of the plane of both segments, toward the second.
+        let (d1, d2) = (s1.b - s1.a, s2.b - s2.a);
+        let n = d1
+            .cross(d2)
+            .try_normalize()
+            .or_else(|| d1.try_normalize().map(|d| d.any_orthonormal_vector()))
+            .or_else(|| d2.try_normalize().map(|d| d.any_orthonormal_vector()))
+            .unwrap_or(Vector::X);
+        let towards = 0.5 * (s2.a + s2.b - s1.a - s1.b);
+        if n.dot(towards) < 0.0 { -n } else { n }
+    };
+    Hit {
         dist: len - r1 - r2,
-        point1: q1 + n * r1,
-        normal1: n,
-    })
+        point1: q1 + normal1 * r1,
+        normal1,
+    }
 }
 
-/// Any two convex shapes: GJK, and EPA when they overlap.
+/// Any two convex shapes: GJK between their cores (a capsule's core is its
+/// segment, which GJK resolves exactly where the rounded shape would only
+/// converge), and EPA when the cores overlap; the radii are then subtracted.
 fn general(p1: &Placed, p2: &Placed, cutoff: Real) -> Option<Hit> {
     if (p2.center - p1.center).length() - p1.radius - p2.radius >= cutoff {
         return None;
     }
-    let (g1, g2) = (p1.geom.support_map(), p2.geom.support_map());
+    let ((g1, r1), (g2, r2)) = (p1.geom.core(), p2.geom.core());
     let pos12 = p1.pose.inv_mul(&p2.pose);
     let dir = pos12.translation.try_normalize().unwrap_or(Vector::X);
     let mut simplex = VoronoiSimplex::new();
@@ -731,22 +761,19 @@ fn general(p1: &Placed, p2: &Placed, cutoff: Real) -> Option<Hit> {
         _ => None,
     };
     Some(match local {
-        // `b` is the witness point on the second shape in the first's frame.
+        // `b` is the witness point on the second core in the first's frame,
+        // `n` the unit normal from the first toward the second.
         Some((a, b, n)) => Hit {
-            dist: (b - a).dot(n),
-            point1: p1.pose * a,
+            dist: (b - a).dot(n) - r1 - r2,
+            point1: p1.pose * (a + n * r1),
             normal1: p1.pose.rotation * n,
         },
-        None => fallback_hit(p1.center, p2.center),
+        // Degenerate overlap that EPA cannot measure: the cores touch at
+        // least, so the depth is at least the sum of the radii.
+        None => Hit {
+            dist: -r1 - r2,
+            point1: p1.center,
+            normal1: (p2.center - p1.center).try_normalize().unwrap_or(Vector::X),
+        },
     })
-}
-
-/// When parry gives no answer (degenerate overlap): touching, with the normal
-/// between the bounding-sphere centres.
-fn fallback_hit(c1: Vector, c2: Vector) -> Hit {
-    Hit {
-        dist: 0.0,
-        point1: c1,
-        normal1: (c2 - c1).try_normalize().unwrap_or(Vector::X),
-    }
 }
