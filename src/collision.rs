@@ -374,28 +374,28 @@ struct LinkPart {
     body: usize,
 }
 
-/// A shape placed in the base frame for one query.
-struct Placed<'a> {
-    geom: &'a Geom,
+/// A shape's pose in the base frame, with what the closed forms need: its
+/// bounding sphere's centre and, for a capsule, its segment.
+#[derive(Clone)]
+struct Placed {
     pose: Pose,
-    /// Bounding sphere centre, base frame.
     center: Vector,
     radius: Real,
+    segment: Segment,
 }
 
-impl<'a> Placed<'a> {
-    fn new(part: &'a Part, pose: Pose) -> Placed<'a> {
+impl Placed {
+    fn new(part: &Part, pose: Pose) -> Placed {
+        let segment = match &part.geom {
+            Geom::Capsule(c) => Segment::new(pose * c.segment.a, pose * c.segment.b),
+            _ => Segment::new(pose.translation, pose.translation),
+        };
         Placed {
-            geom: &part.geom,
             center: pose * part.center,
             radius: part.radius,
+            segment,
             pose,
         }
-    }
-
-    /// The capsule's segment in the base frame.
-    fn segment(&self, c: &Capsule) -> Segment {
-        Segment::new(self.pose * c.segment.a, self.pose * c.segment.b)
     }
 }
 
@@ -417,7 +417,8 @@ thread_local! {
 #[derive(Clone)]
 pub struct CollisionModel {
     links: Vec<LinkPart>,
-    obstacles: Vec<Part>,
+    /// Obstacle shapes, placed once and for all.
+    obstacles: Vec<(Part, Placed)>,
     /// Self-collision pairs, as indices into `links` (first < second).
     self_pairs: Vec<(usize, usize)>,
 }
@@ -439,7 +440,14 @@ impl CollisionModel {
                 }
             }
         }
-        let obstacles = obstacles.iter().map(obstacle_part).collect();
+        let obstacles = obstacles
+            .iter()
+            .map(|o| {
+                let part = obstacle_part(o);
+                let placed = Placed::new(&part, part.pose);
+                (part, placed)
+            })
+            .collect();
         let mut self_pairs = Vec::new();
         if settings.self_collision {
             for (i, a) in links.iter().enumerate() {
@@ -484,10 +492,9 @@ impl CollisionModel {
         };
         for lp in &self.links {
             let p1 = self.place(lp, frames);
-            for (k, obstacle) in self.obstacles.iter().enumerate() {
-                let p2 = Placed::new(obstacle, obstacle.pose);
+            for (k, (obstacle, p2)) in self.obstacles.iter().enumerate() {
                 consider(
-                    signed(&p1, &p2, cutoff),
+                    signed::<false>(&lp.part.geom, &p1, &obstacle.geom, p2, cutoff),
                     lp.link,
                     Other::Obstacle(k),
                     &mut cutoff,
@@ -498,7 +505,7 @@ impl CollisionModel {
             let (a, b) = (&self.links[i], &self.links[j]);
             let (p1, p2) = (self.place(a, frames), self.place(b, frames));
             consider(
-                signed(&p1, &p2, cutoff),
+                signed::<false>(&a.part.geom, &p1, &b.part.geom, &p2, cutoff),
                 a.link,
                 Other::Link(b.link),
                 &mut cutoff,
@@ -536,19 +543,26 @@ impl CollisionModel {
         };
         for lp in &self.links {
             let p1 = self.place(lp, frames);
-            for (k, obstacle) in self.obstacles.iter().enumerate() {
-                let p2 = Placed::new(obstacle, obstacle.pose);
-                push(signed(&p1, &p2, influence), lp.link, Other::Obstacle(k));
+            for (k, (obstacle, p2)) in self.obstacles.iter().enumerate() {
+                push(
+                    signed::<true>(&lp.part.geom, &p1, &obstacle.geom, p2, influence),
+                    lp.link,
+                    Other::Obstacle(k),
+                );
             }
         }
         for &(i, j) in &self.self_pairs {
             let (a, b) = (&self.links[i], &self.links[j]);
             let (p1, p2) = (self.place(a, frames), self.place(b, frames));
-            push(signed(&p1, &p2, influence), a.link, Other::Link(b.link));
+            push(
+                signed::<true>(&a.part.geom, &p1, &b.part.geom, &p2, influence),
+                a.link,
+                Other::Link(b.link),
+            );
         }
     }
 
-    fn place<'a>(&'a self, lp: &'a LinkPart, frames: &[Isometry3<f64>]) -> Placed<'a> {
+    fn place(&self, lp: &LinkPart, frames: &[Isometry3<f64>]) -> Placed {
         Placed::new(&lp.part, to_pose(&frames[lp.body]) * lp.part.pose)
     }
 }
@@ -628,19 +642,38 @@ fn to_pose(iso: &Isometry3<f64>) -> Pose {
 /// Signed distance between two placed shapes. Pairs that need GJK are first
 /// tested on their bounding spheres, and skipped (`None`) when they cannot be
 /// closer than `cutoff`.
-fn signed(p1: &Placed, p2: &Placed, cutoff: Real) -> Option<Hit> {
-    match (p1.geom, p2.geom) {
+///
+/// Without `WITNESS`, only `dist` is meaningful for the hot capsule–ball pair.
+fn signed<const WITNESS: bool>(
+    g1: &Geom,
+    p1: &Placed,
+    g2: &Geom,
+    p2: &Placed,
+    cutoff: Real,
+) -> Option<Hit> {
+    if !WITNESS {
+        if let (Geom::Capsule(c1), Geom::Ball(b2)) = (g1, g2) {
+            let c = p2.pose.translation;
+            let q = p1.segment.project_local_point(c, true).point;
+            return Some(Hit {
+                dist: (c - q).length() - c1.radius - b2.radius,
+                point1: q,
+                normal1: Vector::ZERO,
+            });
+        }
+    }
+    match (g1, g2) {
         (Geom::Ball(b1), Geom::Ball(b2)) => Some(ball_ball(
             p1.pose.translation,
             b1.radius,
             p2.pose.translation,
             b2.radius,
         )),
-        (_, Geom::Ball(b2)) => Some(shape_ball(p1, p2.pose.translation, b2.radius)),
+        (_, Geom::Ball(b2)) => Some(shape_ball(g1, p1, p2.pose.translation, b2.radius)),
         (Geom::Ball(b1), _) => {
             // Measured from the other shape, then turned around.
             let c1 = p1.pose.translation;
-            let h = shape_ball(p2, c1, b1.radius);
+            let h = shape_ball(g2, p2, c1, b1.radius);
             let normal1 = -h.normal1;
             Some(Hit {
                 dist: h.dist,
@@ -649,12 +682,12 @@ fn signed(p1: &Placed, p2: &Placed, cutoff: Real) -> Option<Hit> {
             })
         }
         (Geom::Capsule(c1), Geom::Capsule(c2)) => Some(capsule_capsule(
-            p1.segment(c1),
+            &p1.segment,
             c1.radius,
-            p2.segment(c2),
+            &p2.segment,
             c2.radius,
         )),
-        _ => general(p1, p2, cutoff),
+        _ => general(g1, p1, g2, p2, cutoff),
     }
 }
 
@@ -669,10 +702,10 @@ fn ball_ball(c1: Vector, r1: Real, c2: Vector, r2: Real) -> Hit {
 }
 
 /// A convex shape against a ball of centre `c` (base frame) and radius `r`.
-fn shape_ball(p1: &Placed, c: Vector, r: Real) -> Hit {
-    if let Geom::Capsule(cap) = p1.geom {
+fn shape_ball(g1: &Geom, p1: &Placed, c: Vector, r: Real) -> Hit {
+    if let Geom::Capsule(cap) = g1 {
         // The closed form on parry's segment projection.
-        let seg = p1.segment(cap);
+        let seg = &p1.segment;
         let q = seg.project_local_point(c, true).point;
         let (n, len) = (c - q).normalize_and_length();
         let normal1 = if len > Real::EPSILON {
@@ -689,7 +722,7 @@ fn shape_ball(p1: &Placed, c: Vector, r: Real) -> Hit {
     }
     let pos12 = Pose::from_translation(p1.pose.inverse_transform_point(c));
     let ball = Ball::new(r);
-    let contact = match p1.geom {
+    let contact = match g1 {
         Geom::Cuboid(s) => contact_convex_polyhedron_ball(&pos12, s, &ball, Real::MAX),
         Geom::Cylinder(s) => contact_convex_polyhedron_ball(&pos12, s, &ball, Real::MAX),
         Geom::Hull(s) => contact_convex_polyhedron_ball(&pos12, s, &ball, Real::MAX),
@@ -716,7 +749,7 @@ fn shape_ball(p1: &Placed, c: Vector, r: Real) -> Hit {
 /// grown by their radii, so this is exact even when the segments cross: the
 /// segments' own overlap is flat and has no depth, and the depth is the sum
 /// of the radii.
-fn capsule_capsule(s1: Segment, r1: Real, s2: Segment, r2: Real) -> Hit {
+fn capsule_capsule(s1: &Segment, r1: Real, s2: &Segment, r2: Real) -> Hit {
     let (l1, l2) = closest_points_segment_segment_with_locations_nD((&s1.a, &s1.b), (&s2.a, &s2.b));
     let (q1, q2) = (s1.point_at(&l1), s2.point_at(&l2));
     let (n, len) = (q2 - q1).normalize_and_length();
@@ -744,11 +777,11 @@ fn capsule_capsule(s1: Segment, r1: Real, s2: Segment, r2: Real) -> Hit {
 /// Any two convex shapes: GJK between their cores (a capsule's core is its
 /// segment, which GJK resolves exactly where the rounded shape would only
 /// converge), and EPA when the cores overlap; the radii are then subtracted.
-fn general(p1: &Placed, p2: &Placed, cutoff: Real) -> Option<Hit> {
+fn general(g1: &Geom, p1: &Placed, g2: &Geom, p2: &Placed, cutoff: Real) -> Option<Hit> {
     if (p2.center - p1.center).length() - p1.radius - p2.radius >= cutoff {
         return None;
     }
-    let ((g1, r1), (g2, r2)) = (p1.geom.core(), p2.geom.core());
+    let ((g1, r1), (g2, r2)) = (g1.core(), g2.core());
     let pos12 = p1.pose.inv_mul(&p2.pose);
     let dir = pos12.translation.try_normalize().unwrap_or(Vector::X);
     let mut simplex = VoronoiSimplex::new();

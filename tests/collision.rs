@@ -867,4 +867,19 @@ fn timing_capsule_ball() {
         per_call * 1e9 / model.pair_count() as f64,
         model.pair_count()
     );
+    let mut out = Vec::with_capacity(64);
+    let start = std::time::Instant::now();
+    let mut count = 0;
+    for _ in 0..rounds {
+        for f in &frames {
+            model.contacts(chain, f, 0.1, &mut out);
+            count += out.len();
+        }
+    }
+    let per_call = start.elapsed().as_secs_f64() / (rounds * frames.len()) as f64;
+    println!(
+        "contacts: {:.0} ns a call, {:.1} ns a pair ({count} contacts)",
+        per_call * 1e9,
+        per_call * 1e9 / model.pair_count() as f64,
+    );
 }
