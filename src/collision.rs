@@ -11,11 +11,15 @@
 //! A query takes the chain's body frames, places every link shape by one pose
 //! product, and measures each pair's *signed* distance: positive is the gap,
 //! negative the penetration depth. Pairs with a ball, and capsule–capsule
-//! pairs, have closed forms on parry's segment primitives; every other pair
-//! goes through parry's GJK, with EPA for penetration (its buffers are kept per
-//! thread, so a query does not allocate) and a bounding-sphere test first to
-//! skip pairs that cannot matter. parry 0.31 works in glam; conversions happen
-//! at this module's boundary and only nalgebra types are public.
+//! pairs, are closed forms on parry's point and segment projections (exact,
+//! also in penetration). Every other pair goes through parry's GJK on the
+//! shapes' *cores* (a capsule's core is its segment; its radius is added
+//! back), with EPA when the cores overlap; its buffers are kept per thread,
+//! so a query does not allocate, and a bounding-sphere test skips pairs that
+//! cannot matter. GJK stops on a relative gap of about 1.5e-7: distances are
+//! good to that, and normals at curved cylinder surfaces to about 1e-3.
+//! parry 0.31 works in glam; conversions happen at this module's boundary
+//! and only nalgebra types are public.
 //!
 //! ```
 //! use edmik::collision::{CollisionModel, CollisionSettings, Other, resolve_colliders};
@@ -475,7 +479,7 @@ impl CollisionModel {
     /// link pairs with self-collision on), given the chain's body frames
     /// ([`Chain::body_frames`]). `None` when there is nothing to check.
     pub fn clearance(&self, chain: &Chain, frames: &[Isometry3<f64>]) -> Option<Clearance> {
-        let _ = chain;
+        debug_assert_eq!(frames.len(), chain.dof() + 1, "one frame per body");
         let mut best: Option<Clearance> = None;
         let mut cutoff = Real::INFINITY;
         let mut consider = |hit: Option<Hit>, link: usize, other: Other, cutoff: &mut Real| {
@@ -528,7 +532,7 @@ impl CollisionModel {
         influence: f64,
         out: &mut Vec<Contact>,
     ) {
-        let _ = chain;
+        debug_assert_eq!(frames.len(), chain.dof() + 1, "one frame per body");
         out.clear();
         let mut push = |hit: Option<Hit>, link: usize, other: Other| {
             if let Some(h) = hit.filter(|h| h.dist < influence) {

@@ -345,14 +345,12 @@ fn ur10_reference_scene_agrees_with_closed_form() {
     let chain = &scene.chain;
     let model = CollisionModel::new(chain, &scene.obstacles(), &CollisionSettings::default());
 
-    // Hand-picked: at the home pose the arm lies along +y at shoulder height
-    // and clears everything; folded down (shoulder −π/2 … ) it strikes a
-    // sphere.
+    // Hand-picked: arm up, wrist bent; clear of every sphere.
     let clear = [0.0, -PI / 2.0, 0.0, -PI / 2.0, 0.0, 0.0];
     let frames = frames_of(chain, &clear);
     let got = model.clearance(chain, &frames).unwrap();
     let want = scene.closed_form(&frames);
-    assert!(got.distance > 0.0, "{got:?}");
+    assert!(got.distance > 0.05, "{got:?}");
     assert!((got.distance - want.distance).abs() < 1e-9);
     assert_eq!((got.link, got.other), (want.link, want.other));
 
@@ -382,14 +380,16 @@ fn ur10_known_collision_is_named() {
     let scene = ur10_reference(&shared);
     let chain = &scene.chain;
     let model = CollisionModel::new(chain, &scene.obstacles(), &CollisionSettings::default());
-    // Sphere 4, centre (0.711, −0.385, 0.261): turn the base toward it
-    // (atan2(−0.385, 0.711) minus the arm's +y offset) and reach down.
+    // Turned toward sphere 0 (centre (−0.109, −0.421, 0.168), radius
+    // 0.191) and reaching down: the upper arm goes through it.
     let q = [-2.07, -0.3, 1.5, 0.0, 0.0, 0.0];
     let frames = frames_of(chain, &q);
     let got = model.clearance(chain, &frames).unwrap();
     let want = scene.closed_form(&frames);
-    assert!(got.distance < 0.0, "{got:?}");
+    assert!(got.distance < -0.1, "{got:?}");
     assert!((got.distance - want.distance).abs() < 1e-9);
+    assert_eq!(chain.links[got.link].name, "upper_arm_link");
+    assert_eq!(got.other, Other::Obstacle(0));
     assert_eq!((got.link, got.other), (want.link, want.other));
     println!(
         "ur10 {q:?}: {} hits obstacle {:?} by {:.3} m",
