@@ -1,1 +1,538 @@
-//! polish (in progress)
+//! Polish: a few sequential QP steps on the joint angles, so an approximate
+//! answer meets the goal to 1e-6 while staying within joint limits and never
+//! trading a collision-free configuration for a colliding one.
+//!
+//! # The problem
+//!
+//! At the current angles θ each step solves, for Δθ,
+//!
+//! ```text
+//! minimise    ½‖J Δθ − e‖² + ½ λ ‖Δθ‖²
+//! subject to  lo − θ ≤ Δθ ≤ hi − θ              (joint limits, exact; none for continuous joints)
+//!             −δ ≤ Δθ_i ≤ δ                      (box trust region)
+//!             d_k + n_kᵀ J_k Δθ ≥ margin          (each contact k within `influence`)
+//! ```
+//!
+//! where `e` and `J` depend on the goal ([`Goal`]):
+//!
+//! - [`Goal::Pose`]: `e = (p_goal − p, log(R_goal Rᵀ))`, the position error and
+//!   the rotation-vector error in the base frame; `J` the 6 × dof geometric
+//!   Jacobian of the tip.
+//! - [`Goal::Position`]: the position error and the linear rows of `J`.
+//! - [`Goal::Aim`]: the position error and the z-axis error `z × z_goal`, with
+//!   the angular rows of `J` projected off `z` (turning about the tip's own z
+//!   axis does not change where it points).
+//!
+//! For a contact, `d_k` is the signed distance, `n_k` the unit normal along
+//! which moving the witness point increases the distance and `J_k` the 3 × dof
+//! linear Jacobian of the witness point on its link's body. A contact that is
+//! already closer than `margin` gets `n_kᵀ J_k Δθ ≥ 0` instead (do not come
+//! closer), which keeps Δθ = 0 feasible.
+//!
+//! # The steps
+//!
+//! λ is adapted Levenberg–Marquardt style: a step is accepted only if the true
+//! error `‖e‖²` (from forward kinematics at θ + Δθ) went down and, with a
+//! [`ContactSource`], the true minimum contact distance did not fall below
+//! `min(current, margin)`. On acceptance λ falls back towards
+//! [`PolishSettings::damping`]; on rejection λ rises tenfold and the trust
+//! region halves. Polish stops when the position error is at most
+//! [`PolishSettings::tolerance`] metres and the orientation error at most
+//! `tolerance` radians (as [`Goal::errors`] measures them), or after
+//! [`PolishSettings::max_steps`] trial steps.
+//!
+//! When the unconstrained minimiser — the damped least-squares step
+//! `Δθ = Jᵀ (J Jᵀ + λ I)⁻¹ e` — lies strictly inside every inequality, it *is*
+//! the solution of the QP and is taken without calling clarabel (the fast
+//! path; no heap allocation). Otherwise the QP goes to clarabel.
+//!
+//! ```
+//! use edmik::{Chain, Goal};
+//! use edmik::polish::{PolishSettings, Polisher};
+//!
+//! let chain = Chain::planar(3);
+//! let goal = Goal::Pose(chain.fk(&[0.3, -0.2, 0.4]));
+//! let mut q = [0.35, -0.25, 0.45];
+//! let mut polisher = Polisher::new(&chain);
+//! let report = polisher.polish(&chain, &goal, &mut q, None, &PolishSettings::default());
+//! assert!(report.converged);
+//! assert!(report.position_error <= 1e-6 && report.orientation_error <= 1e-6);
+//! ```
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+use nalgebra::{Cholesky, DVector, Isometry3, Matrix6, Matrix6xX, Vector3, Vector6};
+
+use crate::collision::{CollisionModel, Contact};
+use crate::robot::Chain;
+use crate::scene::Goal;
+
+/// Where polish gets its contacts from: the pairs (link, something) closer
+/// than `influence`, with signed distance, witness point and normal.
+///
+/// [`CollisionModel`] is the real one; tests and callers with their own
+/// geometry can write another.
+pub trait ContactSource {
+    /// Every pair closer than `influence` at the given body frames
+    /// ([`Chain::body_frames`]), written into `out` (cleared first).
+    fn contacts(
+        &self,
+        chain: &Chain,
+        frames: &[Isometry3<f64>],
+        influence: f64,
+        out: &mut Vec<Contact>,
+    );
+}
+
+impl ContactSource for CollisionModel {
+    fn contacts(
+        &self,
+        chain: &Chain,
+        frames: &[Isometry3<f64>],
+        influence: f64,
+        out: &mut Vec<Contact>,
+    ) {
+        CollisionModel::contacts(self, chain, frames, influence, out);
+    }
+}
+
+/// When polish calls the QP solver.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum QpMode {
+    /// Take the closed-form damped least-squares step when it satisfies every
+    /// inequality strictly (it is then the QP's solution); call clarabel
+    /// otherwise.
+    #[default]
+    Auto,
+    /// Always call clarabel, even when the closed form would do (to measure
+    /// the two against each other).
+    Always,
+}
+
+/// Settings of [`Polisher::polish`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct PolishSettings {
+    /// Most trial steps (accepted or rejected) per call.
+    pub max_steps: usize,
+    /// Convergence: position error at most this many metres and orientation
+    /// error at most this many radians.
+    pub tolerance: f64,
+    /// Initial and smallest Levenberg–Marquardt damping λ (m², as `JᵀJ`).
+    pub damping: f64,
+    /// Initial half-width δ of the box trust region on each Δθ_i (radians).
+    pub trust_radius: f64,
+    /// Contacts closer than this (metres) are linearised into constraints.
+    pub influence: f64,
+    /// Clearance (metres) a contact must keep; a step that takes the true
+    /// minimum distance below it (from at or above it) is rejected.
+    pub margin: f64,
+    /// When to call the QP solver.
+    pub qp: QpMode,
+}
+
+impl Default for PolishSettings {
+    fn default() -> Self {
+        PolishSettings {
+            max_steps: 10,
+            tolerance: 1e-6,
+            damping: 1e-6,
+            trust_radius: 0.2,
+            influence: 0.05,
+            margin: 0.0,
+            qp: QpMode::Auto,
+        }
+    }
+}
+
+/// What [`Polisher::polish`] did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PolishReport {
+    /// Trial steps taken, accepted or rejected.
+    pub steps: usize,
+    /// How many of them went to clarabel.
+    pub qp_solves: usize,
+    /// Final position error (metres).
+    pub position_error: f64,
+    /// Final orientation error (radians; 0 for a position goal).
+    pub orientation_error: f64,
+    /// Whether both errors are within [`PolishSettings::tolerance`].
+    pub converged: bool,
+}
+
+/// Workspace for polishing one chain: build once with [`Polisher::new`], then
+/// call [`Polisher::polish`] as often as needed.
+pub struct Polisher {
+    dof: usize,
+    frames: Vec<Isometry3<f64>>,
+    trial_frames: Vec<Isometry3<f64>>,
+    q_trial: Vec<f64>,
+    jac: Matrix6xX<f64>,
+    point_jac: Matrix6xX<f64>,
+    step: DVector<f64>,
+    /// Bounds on Δθ (limits and trust region combined).
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    contacts: Vec<Contact>,
+    trial_contacts: Vec<Contact>,
+    /// Contact constraint rows `a_k` (dof each) and right-hand sides: `a_kᵀ Δθ ≤ r_k`.
+    rows: Vec<f64>,
+    rhs: Vec<f64>,
+    qp: Qp,
+}
+
+/// Buffers of the clarabel problem `min ½xᵀPx + cᵀx, Ax + s = b, s ≥ 0`.
+struct Qp {
+    p: CscMatrix<f64>,
+    a: CscMatrix<f64>,
+    c: Vec<f64>,
+    b: Vec<f64>,
+    settings: DefaultSettings<f64>,
+}
+
+impl Polisher {
+    /// A workspace sized for `chain`.
+    pub fn new(chain: &Chain) -> Polisher {
+        let n = chain.dof();
+        let settings = DefaultSettings::<f64> {
+            verbose: false,
+            presolve_enable: false,
+            max_iter: 100,
+            tol_gap_abs: 1e-11,
+            tol_gap_rel: 1e-11,
+            tol_feas: 1e-10,
+            ..DefaultSettings::default()
+        };
+        Polisher {
+            dof: n,
+            frames: vec![Isometry3::identity(); n + 1],
+            trial_frames: vec![Isometry3::identity(); n + 1],
+            q_trial: vec![0.0; n],
+            jac: Matrix6xX::zeros(n),
+            point_jac: Matrix6xX::zeros(n),
+            step: DVector::zeros(n),
+            lo: vec![0.0; n],
+            hi: vec![0.0; n],
+            contacts: Vec::new(),
+            trial_contacts: Vec::new(),
+            rows: Vec::new(),
+            rhs: Vec::new(),
+            qp: Qp {
+                p: CscMatrix::zeros((n, n)),
+                a: CscMatrix::zeros((2 * n, n)),
+                c: vec![0.0; n],
+                b: vec![0.0; 2 * n],
+                settings,
+            },
+        }
+    }
+
+    /// Polishes `q` towards `goal` in place and says how it went.
+    ///
+    /// `q` is first clamped into the joint limits and never leaves them.
+    /// With `contacts`, steps keep the linearised clearance of every contact
+    /// within [`PolishSettings::influence`], and a step whose re-queried
+    /// minimum distance drops below `min(current, margin)` is rejected.
+    ///
+    /// # Panics
+    ///
+    /// If `chain` has another number of joints than the one the workspace was
+    /// built for, or `q` has not one angle per joint.
+    pub fn polish(
+        &mut self,
+        chain: &Chain,
+        goal: &Goal,
+        q: &mut [f64],
+        contacts: Option<&dyn ContactSource>,
+        settings: &PolishSettings,
+    ) -> PolishReport {
+        assert_eq!(chain.dof(), self.dof, "polisher built for another chain");
+        assert_eq!(q.len(), self.dof, "one angle per joint");
+        chain.clamp(q);
+
+        chain.body_frames(q, &mut self.frames);
+        let mut tip = chain.tip_pose(&self.frames);
+        let mut err = error_vector(goal, &tip);
+        let mut merit = err.norm_squared();
+        let (mut pos, mut rot) = goal.errors(&tip);
+        let mut min_dist = f64::INFINITY;
+        if let Some(src) = contacts {
+            src.contacts(chain, &self.frames, settings.influence, &mut self.contacts);
+            min_dist = min_distance(&self.contacts);
+        } else {
+            self.contacts.clear();
+        }
+
+        let mut lambda = settings.damping.max(f64::MIN_POSITIVE);
+        let mut delta = settings.trust_radius;
+        let mut steps = 0;
+        let mut qp_solves = 0;
+        let converged = loop {
+            if pos <= settings.tolerance && rot <= settings.tolerance {
+                break true;
+            }
+            if steps >= settings.max_steps || delta < 1e-12 || !lambda.is_finite() {
+                break false;
+            }
+            steps += 1;
+
+            chain.tip_jacobian_into(&self.frames, &mut self.jac);
+            shape_jacobian(goal, &tip, &mut self.jac);
+            self.set_bounds(chain, q, delta);
+            self.set_contact_rows(chain, settings.margin);
+
+            let closed_form = self.damped_step(&err, lambda) && self.strictly_feasible();
+            if settings.qp == QpMode::Always || !closed_form {
+                qp_solves += 1;
+                if !self.solve_qp(&err, lambda) {
+                    lambda *= 10.0;
+                    delta *= 0.5;
+                    continue;
+                }
+            }
+
+            for ((t, &x), s) in self.q_trial.iter_mut().zip(q.iter()).zip(self.step.iter()) {
+                *t = x + s;
+            }
+            chain.clamp(&mut self.q_trial);
+            chain.body_frames(&self.q_trial, &mut self.trial_frames);
+            let trial_tip = chain.tip_pose(&self.trial_frames);
+            let trial_err = error_vector(goal, &trial_tip);
+            let trial_merit = trial_err.norm_squared();
+            let better = trial_merit < merit;
+            let mut trial_dist = f64::INFINITY;
+            if let (true, Some(src)) = (better, contacts) {
+                src.contacts(
+                    chain,
+                    &self.trial_frames,
+                    settings.influence,
+                    &mut self.trial_contacts,
+                );
+                trial_dist = min_distance(&self.trial_contacts);
+            }
+            // Never come closer than the margin, nor closer than now if already inside it.
+            let safe = contacts.is_none() || trial_dist >= min_dist.min(settings.margin);
+            if better && safe {
+                q.copy_from_slice(&self.q_trial);
+                std::mem::swap(&mut self.frames, &mut self.trial_frames);
+                if contacts.is_some() {
+                    std::mem::swap(&mut self.contacts, &mut self.trial_contacts);
+                    min_dist = trial_dist;
+                }
+                tip = trial_tip;
+                err = trial_err;
+                merit = trial_merit;
+                (pos, rot) = goal.errors(&tip);
+                lambda = (lambda * 0.1).max(settings.damping);
+            } else {
+                lambda *= 10.0;
+                delta *= 0.5;
+            }
+        };
+        PolishReport {
+            steps,
+            qp_solves,
+            position_error: pos,
+            orientation_error: rot,
+            converged,
+        }
+    }
+
+    /// Bounds on Δθ: joint limits relative to `q`, intersected with the trust box.
+    fn set_bounds(&mut self, chain: &Chain, q: &[f64], delta: f64) {
+        for (i, (joint, &t)) in chain.joints.iter().zip(q).enumerate() {
+            let (mut lo, mut hi) = (-delta, delta);
+            if let Some(l) = joint.limits {
+                lo = lo.max(l.lower - t);
+                hi = hi.min(l.upper - t);
+            }
+            self.lo[i] = lo.min(0.0);
+            self.hi[i] = hi.max(0.0);
+        }
+    }
+
+    /// Linearised clearance rows `−n_kᵀ J_k Δθ ≤ d_k − margin` (or `≤ 0` for a
+    /// contact already inside the margin). Rows with no joint to move them
+    /// (contacts on the base) are dropped.
+    fn set_contact_rows(&mut self, chain: &Chain, margin: f64) {
+        let n = self.dof;
+        self.rows.clear();
+        self.rhs.clear();
+        for c in &self.contacts {
+            let body = chain.links[c.link].body;
+            if body == 0 {
+                continue;
+            }
+            chain.jacobian_into(&self.frames, body, &c.point, &mut self.point_jac);
+            let start = self.rows.len();
+            let mut norm = 0.0;
+            for j in 0..n {
+                let col = self.point_jac.fixed_view::<3, 1>(0, j);
+                let a = -c.normal.dot(&col);
+                norm += a * a;
+                self.rows.push(a);
+            }
+            if norm <= 1e-24 {
+                self.rows.truncate(start);
+                continue;
+            }
+            self.rhs.push((c.distance - margin).max(0.0));
+        }
+    }
+
+    /// The damped least-squares step `Jᵀ (J Jᵀ + λ I)⁻¹ e` into `self.step`.
+    /// False if the factorisation failed.
+    fn damped_step(&mut self, err: &Vector6<f64>, lambda: f64) -> bool {
+        let mut jjt = Matrix6::from_diagonal_element(lambda);
+        for col in self.jac.column_iter() {
+            jjt.ger(1.0, &col, &col, 1.0);
+        }
+        let Some(chol) = Cholesky::new(jjt) else {
+            return false;
+        };
+        let y = chol.solve(err);
+        self.jac.tr_mul_to(&y, &mut self.step);
+        self.step.iter().all(|s| s.is_finite())
+    }
+
+    /// Whether `self.step` satisfies every inequality strictly.
+    fn strictly_feasible(&self) -> bool {
+        let n = self.dof;
+        let in_box = self
+            .step
+            .iter()
+            .zip(self.lo.iter().zip(&self.hi))
+            .all(|(&s, (&lo, &hi))| lo < s && s < hi);
+        in_box
+            && self
+                .rows
+                .chunks_exact(n.max(1))
+                .zip(&self.rhs)
+                .all(|(a, &r)| a.iter().zip(self.step.iter()).map(|(x, y)| x * y).sum::<f64>() < r)
+    }
+
+    /// Solves the step QP with clarabel into `self.step`. False if clarabel
+    /// did not solve it.
+    fn solve_qp(&mut self, err: &Vector6<f64>, lambda: f64) -> bool {
+        let n = self.dof;
+        let m_contacts = self.rhs.len();
+        let qp = &mut self.qp;
+
+        // P = JᵀJ + λI, upper triangle, dense by columns.
+        qp.p.m = n;
+        qp.p.n = n;
+        qp.p.colptr.clear();
+        qp.p.rowval.clear();
+        qp.p.nzval.clear();
+        qp.p.colptr.push(0);
+        for j in 0..n {
+            let cj = self.jac.column(j);
+            for i in 0..=j {
+                let mut v = self.jac.column(i).dot(&cj);
+                if i == j {
+                    v += lambda;
+                }
+                qp.p.rowval.push(i);
+                qp.p.nzval.push(v);
+            }
+            qp.p.colptr.push(qp.p.rowval.len());
+        }
+
+        // c = −Jᵀe.
+        qp.c.clear();
+        qp.c.extend(self.jac.column_iter().map(|col| -col.dot(err)));
+
+        // A: rows 2i (Δθ_i ≤ hi_i), 2i + 1 (−Δθ_i ≤ −lo_i), then the contacts.
+        let m = 2 * n + m_contacts;
+        qp.a.m = m;
+        qp.a.n = n;
+        qp.a.colptr.clear();
+        qp.a.rowval.clear();
+        qp.a.nzval.clear();
+        qp.a.colptr.push(0);
+        for j in 0..n {
+            qp.a.rowval.extend([2 * j, 2 * j + 1]);
+            qp.a.nzval.extend([1.0, -1.0]);
+            for k in 0..m_contacts {
+                let v = self.rows[k * n + j];
+                if v != 0.0 {
+                    qp.a.rowval.push(2 * n + k);
+                    qp.a.nzval.push(v);
+                }
+            }
+            qp.a.colptr.push(qp.a.rowval.len());
+        }
+        qp.b.clear();
+        for (&lo, &hi) in self.lo.iter().zip(&self.hi) {
+            qp.b.extend([hi, -lo]);
+        }
+        qp.b.extend_from_slice(&self.rhs);
+
+        let cones = [SupportedConeT::NonnegativeConeT(m)];
+        let Ok(mut solver) =
+            DefaultSolver::new(&qp.p, &qp.c, &qp.a, &qp.b, &cones, qp.settings.clone())
+        else {
+            return false;
+        };
+        solver.solve();
+        if !matches!(
+            solver.solution.status,
+            SolverStatus::Solved | SolverStatus::AlmostSolved
+        ) {
+            return false;
+        }
+        for (s, &x) in self.step.iter_mut().zip(&solver.solution.x) {
+            *s = x;
+        }
+        self.step.iter().all(|s| s.is_finite())
+    }
+}
+
+/// Smallest distance among `contacts` (infinite when there are none).
+fn min_distance(contacts: &[Contact]) -> f64 {
+    contacts
+        .iter()
+        .map(|c| c.distance)
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The error vector `e` of a tip pose: position error in rows 0–2, the
+/// goal's orientation error in rows 3–5 (zero for a position goal).
+fn error_vector(goal: &Goal, tip: &Isometry3<f64>) -> Vector6<f64> {
+    let p = tip.translation.vector;
+    let (dp, dr) = match goal {
+        Goal::Pose(g) => (
+            g.translation.vector - p,
+            (g.rotation * tip.rotation.inverse()).scaled_axis(),
+        ),
+        Goal::Position(g) => (g.coords - p, Vector3::zeros()),
+        Goal::Aim {
+            position,
+            direction,
+        } => {
+            let z = tip.rotation * Vector3::z();
+            (position.coords - p, z.cross(direction))
+        }
+    };
+    Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z)
+}
+
+/// Fits the tip Jacobian to the goal: drops the angular rows for a position
+/// goal, projects them off the tip's z axis for an aim goal.
+fn shape_jacobian(goal: &Goal, tip: &Isometry3<f64>, jac: &mut Matrix6xX<f64>) {
+    match goal {
+        Goal::Pose(_) => {}
+        Goal::Position(_) => jac.fixed_rows_mut::<3>(3).fill(0.0),
+        Goal::Aim { .. } => {
+            let z = tip.rotation * Vector3::z();
+            for mut col in jac.column_iter_mut() {
+                let w = Vector3::new(col[3], col[4], col[5]);
+                let w = w - z * z.dot(&w);
+                col[3] = w.x;
+                col[4] = w.y;
+                col[5] = w.z;
+            }
+        }
+    }
+}

@@ -1,0 +1,538 @@
+//! Polish (sequential QP with clarabel): convergence, joint limits, contacts,
+//! warm starts, closed form against QP, goal kinds.
+
+use edmik::collision::{Contact, Other};
+use edmik::nalgebra::{DMatrix, DVector, Isometry3, Matrix6xX, Point3, Unit, Vector3};
+use edmik::polish::{ContactSource, PolishSettings, Polisher, QpMode};
+use edmik::{Chain, Goal};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// The URDF robots of `../shared/robots`, or none (with a note) when absent.
+fn urdf_robots() -> Vec<(&'static str, Chain)> {
+    let specs = [
+        ("ur10", "ur10.urdf", "world", "ee_link"),
+        ("panda", "panda.urdf", "panda_link0", "panda_link8"),
+        ("iiwa14", "iiwa14.urdf", "base_link", "tool0"),
+    ];
+    let mut out = Vec::new();
+    for (name, file, base, tip) in specs {
+        let path = format!("../shared/robots/{file}");
+        if !std::path::Path::new(&path).exists() {
+            eprintln!("note: {path} not found, skipping {name}");
+            continue;
+        }
+        out.push((name, Chain::from_urdf_file(&path, base, tip).expect(file)));
+    }
+    out
+}
+
+fn robot(name: &str) -> Option<Chain> {
+    urdf_robots().into_iter().find(|(n, _)| *n == name).map(|(_, c)| c)
+}
+
+/// Every URDF robot plus built-in chains with some limits.
+fn all_robots() -> Vec<(String, Chain)> {
+    let mut out: Vec<(String, Chain)> = urdf_robots()
+        .into_iter()
+        .map(|(n, c)| (n.to_string(), c))
+        .collect();
+    let mut planar = Chain::planar(6);
+    planar.set_symmetric_limits(&[2.5; 6]);
+    out.push(("planar-6".into(), planar));
+    out
+}
+
+fn perturbed(q: &[f64], noise: f64, rng: &mut impl Rng) -> Vec<f64> {
+    q.iter()
+        .map(|&t| t + rng.random_range(-noise..=noise))
+        .collect()
+}
+
+/// A configuration in the middle part of every joint range (`frac` of it).
+fn inner_config(chain: &Chain, frac: f64, rng: &mut impl Rng) -> Vec<f64> {
+    chain
+        .joints
+        .iter()
+        .map(|j| match j.limits {
+            Some(l) => {
+                let h = 0.5 * frac * l.width();
+                rng.random_range(l.mid() - h..=l.mid() + h)
+            }
+            None => rng.random_range(-3.0..3.0),
+        })
+        .collect()
+}
+
+#[test]
+fn converges_from_perturbed_solutions() {
+    let settings = PolishSettings::default();
+    for (name, chain) in all_robots() {
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let mut polisher = Polisher::new(&chain);
+        let (mut failures, mut steps, mut qp) = (0, 0, 0);
+        let cases = 300;
+        for _ in 0..cases {
+            let target = chain.random_config(&mut rng);
+            let goal = Goal::Pose(chain.fk(&target));
+            let mut q = perturbed(&target, 0.05, &mut rng);
+            let r = polisher.polish(&chain, &goal, &mut q, None, &settings);
+            assert!(chain.within_limits(&q, 0.0));
+            let (p, o) = goal.errors(&chain.fk(&q));
+            assert_eq!((p, o), (r.position_error, r.orientation_error));
+            if !r.converged {
+                failures += 1;
+                eprintln!("{name}: not converged: {r:?}");
+            } else {
+                assert!(p <= 1e-6 && o <= 1e-6);
+            }
+            steps += r.steps;
+            qp += r.qp_solves;
+        }
+        eprintln!(
+            "{name}: {failures}/{cases} failed, {:.2} steps, {:.2} QP solves per case",
+            steps as f64 / cases as f64,
+            qp as f64 / cases as f64
+        );
+        assert_eq!(failures, 0, "{name}");
+    }
+}
+
+#[test]
+fn robust_from_farther_away() {
+    // A few cm / 0.1 rad off: the adaptive damping and trust region must cope.
+    let settings = PolishSettings {
+        max_steps: 30,
+        ..PolishSettings::default()
+    };
+    for (name, chain) in all_robots() {
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        let mut polisher = Polisher::new(&chain);
+        let mut failures = 0;
+        for _ in 0..200 {
+            let target = chain.random_config(&mut rng);
+            let goal = Goal::Pose(chain.fk(&target));
+            let mut q = perturbed(&target, 0.1, &mut rng);
+            let r = polisher.polish(&chain, &goal, &mut q, None, &settings);
+            assert!(chain.within_limits(&q, 0.0));
+            if !r.converged {
+                failures += 1;
+                eprintln!("{name}: not converged from 0.1 rad: {r:?}");
+            }
+        }
+        assert!(failures <= 2, "{name}: {failures}/200 failed from 0.1 rad");
+    }
+}
+
+#[test]
+fn never_leaves_joint_limits() {
+    let settings = PolishSettings::default();
+    for (name, chain) in all_robots() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut polisher = Polisher::new(&chain);
+        for case in 0..200 {
+            // Goals from configurations up to 0.3 rad beyond the limits, starts
+            // at, near or beyond them.
+            let mut target = chain.random_config(&mut rng);
+            let mut start = target.clone();
+            for (i, j) in chain.joints.iter().enumerate() {
+                let Some(l) = j.limits else { continue };
+                match (case + i) % 4 {
+                    0 => {
+                        target[i] = l.upper + rng.random_range(0.0..0.3);
+                        start[i] = l.upper;
+                    }
+                    1 => {
+                        target[i] = l.lower - rng.random_range(0.0..0.3);
+                        start[i] = l.lower - 0.05;
+                    }
+                    2 => start[i] = target[i] + rng.random_range(-0.05..0.05),
+                    _ => start[i] = l.lower + rng.random_range(0.0..1e-3),
+                }
+            }
+            let goal = Goal::Pose(chain.fk(&target));
+            let mut q = start.clone();
+            let r = polisher.polish(&chain, &goal, &mut q, None, &settings);
+            assert!(
+                chain.within_limits(&q, 0.0),
+                "{name}: left the limits: {q:?} ({r:?})"
+            );
+        }
+    }
+}
+
+#[test]
+fn panda_asymmetric_limits() {
+    let Some(chain) = robot("panda") else { return };
+    // Joint 4 lives in [−3.07, −0.07] and joint 6 in [−0.02, 3.75].
+    let l4 = chain.joints[3].limits.unwrap();
+    let l6 = chain.joints[5].limits.unwrap();
+    assert!(l4.upper < 0.0 && l6.lower < 0.0 && l6.upper > 3.0);
+    let mut polisher = Polisher::new(&chain);
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let settings = PolishSettings::default();
+    let mut converged = 0;
+    for _ in 0..100 {
+        // A reachable goal with joints 4 and 6 close to their upper/lower limits.
+        let mut target = chain.random_config(&mut rng);
+        target[3] = l4.upper - rng.random_range(0.0..0.02);
+        target[5] = l6.lower + rng.random_range(0.0..0.02);
+        let goal = Goal::Pose(chain.fk(&target));
+        // Symmetric-looking starts (0 for joint 4, 0 for joint 6) are outside.
+        let mut q = perturbed(&target, 0.05, &mut rng);
+        q[3] = 0.0;
+        q[5] = -0.1;
+        let r = polisher.polish(&chain, &goal, &mut q, None, &settings);
+        assert!(chain.within_limits(&q, 0.0), "{q:?}");
+        converged += usize::from(r.converged);
+    }
+    eprintln!("panda near asymmetric limits: {converged}/100 converged");
+    assert!(converged >= 90);
+}
+
+/// An analytic ball obstacle against capsules around the chain's segments
+/// (joint origin to joint origin, the last one to the tip).
+struct Ball {
+    center: Point3<f64>,
+    radius: f64,
+    /// Radius of the capsule around each segment.
+    link_radius: f64,
+}
+
+impl ContactSource for Ball {
+    fn contacts(
+        &self,
+        chain: &Chain,
+        frames: &[Isometry3<f64>],
+        influence: f64,
+        out: &mut Vec<Contact>,
+    ) {
+        out.clear();
+        let n = chain.dof();
+        for body in 1..=n {
+            let a = Point3::from(frames[body].translation.vector);
+            let b = if body < n {
+                Point3::from((frames[body] * chain.joints[body].origin).translation.vector)
+            } else {
+                Point3::from(chain.tip_pose(frames).translation.vector)
+            };
+            let ab = b - a;
+            let t = if ab.norm_squared() > 0.0 {
+                ((self.center - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let p = a + ab * t;
+            let v = p - self.center;
+            let distance = v.norm() - self.radius - self.link_radius;
+            if distance < influence {
+                out.push(Contact {
+                    link: chain.links.iter().position(|l| l.body == body).unwrap(),
+                    other: Other::Obstacle(0),
+                    distance,
+                    point: p,
+                    normal: v / v.norm(),
+                });
+            }
+        }
+    }
+}
+
+impl Ball {
+    fn clearance(&self, chain: &Chain, q: &[f64]) -> f64 {
+        let mut frames = vec![Isometry3::identity(); chain.dof() + 1];
+        chain.body_frames(q, &mut frames);
+        let mut out = Vec::new();
+        self.contacts(chain, &frames, f64::INFINITY, &mut out);
+        out.iter().map(|c| c.distance).fold(f64::INFINITY, f64::min)
+    }
+
+    /// A point on a random segment of the chain at `q`.
+    fn point_on_chain(chain: &Chain, q: &[f64], rng: &mut impl Rng) -> Point3<f64> {
+        let mut frames = vec![Isometry3::identity(); chain.dof() + 1];
+        chain.body_frames(q, &mut frames);
+        let n = chain.dof();
+        let body = rng.random_range(n / 2..=n);
+        let a = Point3::from(frames[body].translation.vector);
+        let b = if body < n {
+            Point3::from((frames[body] * chain.joints[body].origin).translation.vector)
+        } else {
+            Point3::from(chain.tip_pose(&frames).translation.vector)
+        };
+        a + (b - a) * rng.random_range(0.2..0.8)
+    }
+}
+
+#[test]
+fn never_turns_free_into_colliding() {
+    for margin in [0.0, 0.01] {
+        let settings = PolishSettings {
+            margin,
+            ..PolishSettings::default()
+        };
+        for (name, chain) in all_robots() {
+            let mut rng = ChaCha8Rng::seed_from_u64(5);
+            let mut polisher = Polisher::new(&chain);
+            let (mut cases, mut qp) = (0, 0);
+            while cases < 60 {
+                // The goal configuration has the ball on one of its links; the
+                // start is near it but clear.
+                let start = chain.random_config(&mut rng);
+                let target = perturbed(&start, 0.08, &mut rng);
+                let ball = Ball {
+                    center: Ball::point_on_chain(&chain, &target, &mut rng),
+                    radius: 0.04,
+                    link_radius: 0.03,
+                };
+                if ball.clearance(&chain, &start) < margin {
+                    continue;
+                }
+                cases += 1;
+                let goal = Goal::Pose(chain.fk(&target));
+                let mut q = start.clone();
+                let r = polisher.polish(&chain, &goal, &mut q, Some(&ball), &settings);
+                let d = ball.clearance(&chain, &q);
+                assert!(
+                    d >= margin,
+                    "{name}: clearance {d} < margin {margin} after polish ({r:?})"
+                );
+                assert!(chain.within_limits(&q, 0.0));
+                qp += r.qp_solves;
+            }
+            assert!(qp > 0, "{name}: contacts never reached the QP");
+        }
+    }
+}
+
+#[test]
+fn converges_next_to_an_obstacle() {
+    // The goal configuration clears the ball by 2 cm: polish gets there
+    // through the linearised clearance constraints.
+    let settings = PolishSettings::default();
+    for (name, chain) in all_robots() {
+        let mut rng = ChaCha8Rng::seed_from_u64(6);
+        let mut polisher = Polisher::new(&chain);
+        let (mut cases, mut converged, mut qp) = (0, 0, 0);
+        while cases < 60 {
+            let target = chain.random_config(&mut rng);
+            let mut ball = Ball {
+                center: Ball::point_on_chain(&chain, &target, &mut rng),
+                radius: 0.04,
+                link_radius: 0.03,
+            };
+            // Push the ball off until it clears the goal configuration by 2 cm.
+            let dir = Unit::new_normalize(Vector3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            ));
+            let mut k = 0;
+            while ball.clearance(&chain, &target) < 0.02 && k < 1000 {
+                ball.center += dir.into_inner() * 1e-3;
+                k += 1;
+            }
+            let d = ball.clearance(&chain, &target);
+            if !(0.02..0.025).contains(&d) {
+                continue;
+            }
+            let start = perturbed(&target, 0.05, &mut rng);
+            if ball.clearance(&chain, &start) < 0.0 {
+                continue;
+            }
+            cases += 1;
+            let goal = Goal::Pose(chain.fk(&target));
+            let mut q = start.clone();
+            let r = polisher.polish(&chain, &goal, &mut q, Some(&ball), &settings);
+            assert!(ball.clearance(&chain, &q) >= 0.0);
+            converged += usize::from(r.converged);
+            qp += r.qp_solves;
+        }
+        eprintln!("{name}: {converged}/{cases} converged next to a ball, {qp} QP solves");
+        assert!(converged >= 57, "{name}: {converged}/60");
+    }
+}
+
+#[test]
+fn warm_start_follows_a_moving_goal() {
+    let settings = PolishSettings::default();
+    for (name, chain) in all_robots() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut polisher = Polisher::new(&chain);
+        let n = chain.dof();
+        let mut frames = vec![Isometry3::identity(); n + 1];
+        let mut jac = Matrix6xX::zeros(n);
+        for _ in 0..10 {
+            // The goal follows a straight line in joint space, scaled so the
+            // tip moves about 1 cm or 0.05 rad per step (whichever is larger).
+            let mut path = inner_config(&chain, 0.6, &mut rng);
+            let dir = DVector::from_fn(n, |_, _| rng.random_range(-1.0..1.0));
+            let mut q = path.clone();
+            for step in 0..30 {
+                chain.body_frames(&path, &mut frames);
+                chain.tip_jacobian_into(&frames, &mut jac);
+                let twist = &jac * &dir;
+                let lin = twist.fixed_rows::<3>(0).norm() / 0.01;
+                let ang = twist.fixed_rows::<3>(3).norm() / 0.05;
+                let scale = 1.0 / lin.max(ang);
+                for (t, d) in path.iter_mut().zip(dir.iter()) {
+                    *t += scale * d;
+                }
+                chain.clamp(&mut path);
+                let goal = Goal::Pose(chain.fk(&path));
+                let r = polisher.polish(&chain, &goal, &mut q, None, &settings);
+                assert!(r.converged, "{name}: step {step} did not converge: {r:?}");
+                assert!(chain.within_limits(&q, 0.0));
+            }
+        }
+    }
+}
+
+/// The goal's 6-D error and the damped least-squares step (JᵀJ + λI)⁻¹Jᵀe,
+/// computed independently of the crate.
+fn damped_step(chain: &Chain, goal: &Isometry3<f64>, q: &[f64], lambda: f64) -> DVector<f64> {
+    let n = chain.dof();
+    let mut frames = vec![Isometry3::identity(); n + 1];
+    chain.body_frames(q, &mut frames);
+    let tip = chain.tip_pose(&frames);
+    let mut jac = Matrix6xX::zeros(n);
+    chain.tip_jacobian_into(&frames, &mut jac);
+    let dp = goal.translation.vector - tip.translation.vector;
+    let dr = (goal.rotation * tip.rotation.inverse()).scaled_axis();
+    let e = DVector::from_iterator(6, dp.iter().chain(dr.iter()).copied());
+    let j = DMatrix::from_iterator(6, n, jac.iter().copied());
+    let h = j.transpose() * &j + DMatrix::identity(n, n) * lambda;
+    h.cholesky().unwrap().solve(&(j.transpose() * e))
+}
+
+#[test]
+fn qp_agrees_with_closed_form_when_nothing_is_active() {
+    let one = PolishSettings {
+        max_steps: 1,
+        tolerance: 0.0,
+        ..PolishSettings::default()
+    };
+    let always = PolishSettings {
+        qp: QpMode::Always,
+        ..one.clone()
+    };
+    for (name, chain) in all_robots() {
+        let mut rng = ChaCha8Rng::seed_from_u64(8);
+        let mut polisher = Polisher::new(&chain);
+        let mut compared = 0;
+        let mut worst: f64 = 0.0;
+        while compared < 100 {
+            let target = inner_config(&chain, 0.7, &mut rng);
+            let pose = chain.fk(&target);
+            let goal = Goal::Pose(pose);
+            let start = perturbed(&target, 0.05, &mut rng);
+            let step = damped_step(&chain, &pose, &start, one.damping);
+            // Only cases where the closed-form step is strictly inside the
+            // trust box and the limits.
+            let inside = step.iter().zip(&start).zip(&chain.joints).all(|((s, t), j)| {
+                s.abs() < one.trust_radius - 1e-6
+                    && j.limits
+                        .is_none_or(|l| l.contains(t + s, 0.0) && l.contains(*t, 0.0))
+            });
+            if !inside {
+                continue;
+            }
+            compared += 1;
+            let mut q_fast = start.clone();
+            let r_fast = polisher.polish(&chain, &goal, &mut q_fast, None, &one);
+            let mut q_qp = start.clone();
+            let r_qp = polisher.polish(&chain, &goal, &mut q_qp, None, &always);
+            assert_eq!((r_fast.steps, r_fast.qp_solves), (1, 0), "{name}");
+            assert_eq!((r_qp.steps, r_qp.qp_solves), (1, 1), "{name}");
+            for i in 0..chain.dof() {
+                let closed = start[i] + step[i];
+                assert!((q_fast[i] - closed).abs() < 1e-9, "{name}: fast path");
+                worst = worst.max((q_qp[i] - closed).abs());
+                assert!(
+                    (q_qp[i] - closed).abs() < 1e-6,
+                    "{name}: QP {} vs closed form {closed}",
+                    q_qp[i]
+                );
+            }
+        }
+        eprintln!("{name}: QP vs closed form, worst |Δθ| difference {worst:.1e}");
+    }
+}
+
+#[test]
+fn qp_mode_always_converges_too() {
+    let settings = PolishSettings {
+        qp: QpMode::Always,
+        ..PolishSettings::default()
+    };
+    for (name, chain) in all_robots() {
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let mut polisher = Polisher::new(&chain);
+        for _ in 0..50 {
+            let target = chain.random_config(&mut rng);
+            let goal = Goal::Pose(chain.fk(&target));
+            let mut q = perturbed(&target, 0.05, &mut rng);
+            let r = polisher.polish(&chain, &goal, &mut q, None, &settings);
+            assert!(r.converged, "{name}: {r:?}");
+            assert_eq!(r.qp_solves, r.steps);
+        }
+    }
+}
+
+#[test]
+fn position_goals() {
+    let settings = PolishSettings::default();
+    let mut chains = all_robots();
+    chains.push(("spherical-3".into(), Chain::spherical(3)));
+    for (name, chain) in chains {
+        let mut rng = ChaCha8Rng::seed_from_u64(10);
+        let mut polisher = Polisher::new(&chain);
+        for _ in 0..100 {
+            let target = chain.random_config(&mut rng);
+            let goal = Goal::Position(Point3::from(chain.fk(&target).translation.vector));
+            let mut q = perturbed(&target, 0.05, &mut rng);
+            let r = polisher.polish(&chain, &goal, &mut q, None, &settings);
+            assert!(r.converged, "{name}: {r:?}");
+            assert_eq!(r.orientation_error, 0.0);
+            assert!(chain.within_limits(&q, 0.0));
+        }
+    }
+}
+
+#[test]
+fn aim_goals() {
+    let settings = PolishSettings::default();
+    let mut chains = vec![
+        ("spherical-3".to_string(), Chain::spherical(3)),
+        ("spherical-5".to_string(), Chain::spherical(5)),
+    ];
+    chains.extend(all_robots());
+    for (name, chain) in chains {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut polisher = Polisher::new(&chain);
+        for _ in 0..100 {
+            let target = chain.random_config(&mut rng);
+            let tip = chain.fk(&target);
+            let goal = Goal::Aim {
+                position: Point3::from(tip.translation.vector),
+                direction: Unit::new_normalize(tip.rotation * Vector3::z()),
+            };
+            let mut q = perturbed(&target, 0.05, &mut rng);
+            let r = polisher.polish(&chain, &goal, &mut q, None, &settings);
+            assert!(r.converged, "{name}: {r:?}");
+            let (p, o) = goal.errors(&chain.fk(&q));
+            assert!(p <= 1e-6 && o <= 1e-6);
+        }
+    }
+}
+
+#[test]
+fn already_converged_takes_no_step() {
+    let chain = Chain::planar(4);
+    let q0 = [0.1, 0.2, -0.3, 0.4];
+    let goal = Goal::Pose(chain.fk(&q0));
+    let mut q = q0;
+    let r = Polisher::new(&chain).polish(&chain, &goal, &mut q, None, &PolishSettings::default());
+    assert!(r.converged);
+    assert_eq!((r.steps, r.qp_solves), (0, 0));
+    assert_eq!(q, q0);
+}
