@@ -34,9 +34,12 @@
 //! λ is adapted Levenberg–Marquardt style: a step is accepted only if the true
 //! error `‖e‖²` (from forward kinematics at θ + Δθ) went down and, with a
 //! [`ContactSource`], the true minimum contact distance did not fall below
-//! `min(current, margin)`. On acceptance λ falls back towards
-//! [`PolishSettings::damping`]; on rejection λ rises tenfold and the trust
-//! region halves. Polish stops when the position error is at most
+//! `min(current, margin)`. On acceptance λ is scaled by
+//! `max(1/3, 1 − (2ρ − 1)³)`, ρ the ratio of true to predicted decrease
+//! (Nielsen's rule), and the trust region grows back towards
+//! [`PolishSettings::trust_radius`]; a step that does not lower the error
+//! raises λ by 2, 4, 8, …; a step that would come too close to an obstacle
+//! halves the trust region instead. Polish stops when the position error is at most
 //! [`PolishSettings::tolerance`] metres and the orientation error at most
 //! `tolerance` radians (as [`Goal::errors`] measures them), or after
 //! [`PolishSettings::max_steps`] trial steps.
@@ -60,10 +63,8 @@
 //! ```
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
-use nalgebra::{Cholesky, DVector, Isometry3, Matrix6, Matrix6xX, Vector3, Vector6};
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use nalgebra::{Cholesky, DMatrix, DVector, Isometry3, Matrix6, Matrix6xX, Vector3, Vector6};
 
 use crate::collision::{CollisionModel, Contact};
 use crate::robot::Chain;
@@ -119,7 +120,9 @@ pub struct PolishSettings {
     /// Convergence: position error at most this many metres and orientation
     /// error at most this many radians.
     pub tolerance: f64,
-    /// Initial and smallest Levenberg–Marquardt damping λ (m², as `JᵀJ`).
+    /// Initial Levenberg–Marquardt damping λ (m², as `JᵀJ`). λ then adapts
+    /// to how well the linear model predicted each step (Nielsen's rule),
+    /// never below `1e-6 · damping`.
     pub damping: f64,
     /// Initial half-width δ of the box trust region on each Δθ_i (radians).
     pub trust_radius: f64,
@@ -135,7 +138,7 @@ pub struct PolishSettings {
 impl Default for PolishSettings {
     fn default() -> Self {
         PolishSettings {
-            max_steps: 10,
+            max_steps: 20,
             tolerance: 1e-6,
             damping: 1e-6,
             trust_radius: 0.2,
@@ -182,12 +185,17 @@ pub struct Polisher {
     qp: Qp,
 }
 
+/// λ never falls below this fraction of [`PolishSettings::damping`].
+const LAMBDA_FLOOR: f64 = 1e-6;
+
 /// Buffers of the clarabel problem `min ½xᵀPx + cᵀx, Ax + s = b, s ≥ 0`.
 struct Qp {
     p: CscMatrix<f64>,
     a: CscMatrix<f64>,
     c: Vec<f64>,
     b: Vec<f64>,
+    /// Rows found active in clarabel's solution.
+    active: Vec<usize>,
     settings: DefaultSettings<f64>,
 }
 
@@ -223,6 +231,7 @@ impl Polisher {
                 a: CscMatrix::zeros((2 * n, n)),
                 c: vec![0.0; n],
                 b: vec![0.0; 2 * n],
+                active: Vec::new(),
                 settings,
             },
         }
@@ -264,7 +273,9 @@ impl Polisher {
             self.contacts.clear();
         }
 
-        let mut lambda = settings.damping.max(f64::MIN_POSITIVE);
+        let lambda_min = settings.damping.max(f64::MIN_POSITIVE) * LAMBDA_FLOOR;
+        let mut lambda = settings.damping.max(lambda_min);
+        let mut nu = 2.0;
         let mut delta = settings.trust_radius;
         let mut steps = 0;
         let mut qp_solves = 0;
@@ -286,10 +297,19 @@ impl Polisher {
             if settings.qp == QpMode::Always || !closed_form {
                 qp_solves += 1;
                 if !self.solve_qp(&err, lambda) {
-                    lambda *= 10.0;
+                    lambda *= nu;
+                    nu *= 2.0;
                     delta *= 0.5;
                     continue;
                 }
+            }
+            let step_max = self.step.amax();
+            // Gauss–Newton model of the merit after the step.
+            let model = (err - &self.jac * &self.step).norm_squared();
+            let predicted = merit - model;
+            if step_max == 0.0 || predicted <= 0.0 {
+                // Nothing to gain within the constraints.
+                break false;
             }
 
             for ((t, &x), s) in self.q_trial.iter_mut().zip(q.iter()).zip(self.step.iter()) {
@@ -300,6 +320,7 @@ impl Polisher {
             let trial_tip = chain.tip_pose(&self.trial_frames);
             let trial_err = error_vector(goal, &trial_tip);
             let trial_merit = trial_err.norm_squared();
+            let rho = (merit - trial_merit) / predicted;
             let better = trial_merit < merit;
             let mut trial_dist = f64::INFINITY;
             if let (true, Some(src)) = (better, contacts) {
@@ -324,10 +345,17 @@ impl Polisher {
                 err = trial_err;
                 merit = trial_merit;
                 (pos, rot) = goal.errors(&tip);
-                lambda = (lambda * 0.1).max(settings.damping);
+                // Nielsen's update.
+                let t = 2.0 * rho - 1.0;
+                lambda = (lambda * (1.0 - t * t * t).clamp(1.0 / 3.0, 2.0)).max(lambda_min);
+                nu = 2.0;
+                delta = (2.0 * delta).min(settings.trust_radius);
+            } else if !better {
+                lambda *= nu;
+                nu *= 2.0;
             } else {
-                lambda *= 10.0;
-                delta *= 0.5;
+                // Better but closer to an obstacle than allowed: shorter steps.
+                delta = 0.5 * delta.min(step_max);
             }
         };
         PolishReport {
@@ -409,7 +437,13 @@ impl Polisher {
                 .rows
                 .chunks_exact(n.max(1))
                 .zip(&self.rhs)
-                .all(|(a, &r)| a.iter().zip(self.step.iter()).map(|(x, y)| x * y).sum::<f64>() < r)
+                .all(|(a, &r)| {
+                    a.iter()
+                        .zip(self.step.iter())
+                        .map(|(x, y)| x * y)
+                        .sum::<f64>()
+                        < r
+                })
     }
 
     /// Solves the step QP with clarabel into `self.step`. False if clarabel
@@ -485,7 +519,75 @@ impl Polisher {
         for (s, &x) in self.step.iter_mut().zip(&solver.solution.x) {
             *s = x;
         }
+        self.refine_active_set(&solver.solution.s, &solver.solution.z);
         self.step.iter().all(|s| s.is_finite())
+    }
+
+    /// Row `i` of the QP's `A` times `x` (`i < 2n`: the bounds, then contacts).
+    fn row_dot(&self, i: usize, x: &[f64]) -> f64 {
+        let n = self.dof;
+        if i < 2 * n {
+            if i % 2 == 0 { x[i / 2] } else { -x[i / 2] }
+        } else {
+            let k = i - 2 * n;
+            self.rows[k * n..(k + 1) * n]
+                .iter()
+                .zip(x)
+                .map(|(a, b)| a * b)
+                .sum()
+        }
+    }
+
+    /// Clarabel stops with the inactive constraints' multipliers small but
+    /// not zero, which in weakly damped directions (the null space of a
+    /// redundant arm) leaves errors of 1e-6 and more. Take its active set
+    /// (`z_i > s_i`), solve the equality-constrained QP exactly and keep that
+    /// if it is primal and dual feasible.
+    fn refine_active_set(&mut self, slack: &[f64], dual: &[f64]) {
+        let n = self.dof;
+        let qp = &mut self.qp;
+        qp.active.clear();
+        qp.active
+            .extend((0..qp.b.len()).filter(|&i| dual[i] > slack[i]));
+        let k = qp.active.len();
+        let mut kkt = DMatrix::<f64>::zeros(n + k, n + k);
+        for j in 0..n {
+            for idx in qp.p.colptr[j]..qp.p.colptr[j + 1] {
+                let i = qp.p.rowval[idx];
+                kkt[(i, j)] = qp.p.nzval[idx];
+                kkt[(j, i)] = qp.p.nzval[idx];
+            }
+        }
+        let mut rhs = DVector::<f64>::zeros(n + k);
+        for (i, &c) in qp.c.iter().enumerate() {
+            rhs[i] = -c;
+        }
+        for (r, &row) in qp.active.iter().enumerate() {
+            for j in 0..n {
+                let v = if row < 2 * n {
+                    match (row / 2 == j, row % 2) {
+                        (true, 0) => 1.0,
+                        (true, _) => -1.0,
+                        _ => 0.0,
+                    }
+                } else {
+                    self.rows[(row - 2 * n) * n + j]
+                };
+                kkt[(n + r, j)] = v;
+                kkt[(j, n + r)] = v;
+            }
+            rhs[n + r] = qp.b[row];
+        }
+        let Some(sol) = kkt.lu().solve(&rhs) else {
+            return;
+        };
+        let x = &sol.as_slice()[..n];
+        let multipliers_ok = sol.iter().skip(n).all(|&y| y >= -1e-9);
+        let primal_ok = (0..self.qp.b.len())
+            .all(|i| self.row_dot(i, x) <= self.qp.b[i] + 1e-9 * (1.0 + self.qp.b[i].abs()));
+        if multipliers_ok && primal_ok && x.iter().all(|v| v.is_finite()) {
+            self.step.copy_from_slice(x);
+        }
     }
 }
 
