@@ -166,6 +166,7 @@ pub struct PolishReport {
 
 /// Workspace for polishing one chain: build once with [`Polisher::new`], then
 /// call [`Polisher::polish`] as often as needed.
+#[derive(Clone, Debug)]
 pub struct Polisher {
     dof: usize,
     frames: Vec<Isometry3<f64>>,
@@ -189,6 +190,7 @@ pub struct Polisher {
 const LAMBDA_FLOOR: f64 = 1e-6;
 
 /// Buffers of the clarabel problem `min ½xᵀPx + cᵀx, Ax + s = b, s ≥ 0`.
+#[derive(Clone, Debug)]
 struct Qp {
     p: CscMatrix<f64>,
     a: CscMatrix<f64>,
