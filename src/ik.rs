@@ -1,10 +1,13 @@
-//! The pipeline: graph → Riemannian solve → recovery → checks, as one
-//! reusable [`Solver`].
+//! The pipeline as one reusable [`Solver`]: graph → Riemannian solve →
+//! recovery → polish → verification, restarting until an answer passes every
+//! check or the budget is spent.
 //!
 //! A solver is built once per robot and obstacle set and reused for many
 //! goals: its graphs are built on first use of a goal kind and shared between
-//! clones (`Arc`), its buffers live in the solver, and a solve allocates
-//! little. Numerical outcomes are a [`Status`], never an error.
+//! clones (`Arc`), its buffers live in the solver. Cloning a solver for
+//! another thread is cheap. Numerical outcomes are a [`Status`], never an
+//! error; every reported success is checked by forward kinematics, the joint
+//! limits and, with obstacles, parry's exact distances.
 
 use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
@@ -13,13 +16,16 @@ use nalgebra::Isometry3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::graph::{Edge, Graph, GoalKind, GraphSettings, Sphere};
+use crate::collision::{self, Clearance, CollisionModel, CollisionSettings, Other};
+use crate::graph::{Edge, GoalKind, Graph, GraphSettings, Sphere};
+use crate::polish::{ContactSource, PolishReport, PolishSettings, Polisher};
 use crate::recover;
 use crate::riemannian::{self, Anchors, Cost, Report, TrustRegionSettings, Workspace};
 use crate::robot::Chain;
-use crate::scene::Goal;
+use crate::scene::{Goal, Obstacle};
 
-/// Settings of the pipeline.
+/// Settings of the pipeline. Graph and collision settings are read when the
+/// solver is built; the rest at every solve.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Settings {
     /// Fixed or free anchors in the Riemannian solve.
@@ -28,16 +34,35 @@ pub struct Settings {
     pub trust_region: TrustRegionSettings,
     /// The point model's settings.
     pub graph: GraphSettings,
+    /// Put the obstacles into the distance model (lower bounds on link
+    /// points); without it they are only checked afterwards.
+    pub obstacle_model: bool,
+    /// Radius (metres) of the balls that cover boxes and capsules in the
+    /// distance model.
+    pub cover_radius: f64,
+    /// Polish the recovered angles with the QP.
+    pub polish: bool,
+    /// With polish on, the Riemannian solve hands over once its cost (model
+    /// units) is below this.
+    pub polish_handoff: f64,
+    /// The polish step's settings (its margin is replaced by `margin`).
+    pub polish_settings: PolishSettings,
+    /// Collision geometry settings.
+    pub collision: CollisionSettings,
+    /// Clearance every link must keep from every obstacle (metres).
+    pub margin: f64,
     /// Largest position error of a success, metres.
     pub position_tolerance: f64,
     /// Largest orientation error of a success, radians.
     pub orientation_tolerance: f64,
     /// Slack allowed on joint limits, radians.
     pub limit_tolerance: f64,
-    /// Most attempts per goal (the first from the start configuration, the
-    /// others from random configurations within limits).
+    /// Most attempts per goal: the first from the start configuration, the
+    /// others from random collision-free configurations within limits.
     pub max_attempts: usize,
-    /// Wall-clock budget per goal over all attempts.
+    /// Wall-clock budget per goal over all attempts (`None`: attempts only).
+    /// A budget that runs out makes the outcome depend on the machine's
+    /// speed; attempts alone keep it deterministic.
     pub time_budget: Option<Duration>,
     /// Seed of the random restarts.
     pub seed: u64,
@@ -49,6 +74,13 @@ impl Default for Settings {
             anchors: Anchors::Fixed,
             trust_region: TrustRegionSettings::default(),
             graph: GraphSettings::default(),
+            obstacle_model: true,
+            cover_radius: 0.1,
+            polish: true,
+            polish_handoff: 1e-6,
+            polish_settings: PolishSettings::default(),
+            collision: CollisionSettings::default(),
+            margin: 0.0,
             position_tolerance: 0.01,
             orientation_tolerance: 0.01,
             limit_tolerance: 1e-9,
@@ -59,17 +91,32 @@ impl Default for Settings {
     }
 }
 
+impl Settings {
+    /// The Riemannian solve and recovery alone, one attempt: the paper's
+    /// method.
+    pub fn edm_only() -> Settings {
+        Settings {
+            polish: false,
+            ..Settings::default()
+        }
+    }
+}
+
 /// Outcome of a solve.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Status {
-    /// Every check passed.
+    /// Every check passed: pose, limits and (with obstacles) clearance.
     Solved,
     /// The goal is provably out of reach, by `excess` metres.
     Unreachable {
         /// How far beyond the chain's reach the goal lies.
         excess: f64,
     },
-    /// The budget was spent without an answer that passes every check.
+    /// The budget was spent; the best attempt reaches the goal within limits
+    /// but collides (its clearance is reported).
+    NoCollisionFreeSolution,
+    /// The budget was spent without an attempt that reaches the goal within
+    /// limits.
     NotConverged,
 }
 
@@ -79,6 +126,7 @@ impl Status {
         match self {
             Status::Solved => "solved",
             Status::Unreachable { .. } => "unreachable",
+            Status::NoCollisionFreeSolution => "no_collision_free_solution",
             Status::NotConverged => "not_converged",
         }
     }
@@ -93,20 +141,37 @@ pub struct Failures {
     pub orientation: bool,
     /// A joint outside its limits.
     pub limits: bool,
+    /// Clearance below the margin.
+    pub collision: bool,
 }
 
 impl Failures {
     /// Whether every check passed.
     pub fn none(&self) -> bool {
-        !(self.position || self.orientation || self.limits)
+        !(self.position || self.orientation || self.limits || self.collision)
     }
 
-    fn count(&self) -> usize {
+    /// The failed checks by name.
+    pub fn names(&self) -> Vec<&'static str> {
+        [
+            (self.position, "position"),
+            (self.orientation, "orientation"),
+            (self.limits, "limits"),
+            (self.collision, "collision"),
+        ]
+        .iter()
+        .filter(|f| f.0)
+        .map(|f| f.1)
+        .collect()
+    }
+
+    fn pose(&self) -> usize {
         self.position as usize + self.orientation as usize + self.limits as usize
     }
 }
 
-/// The answer to one goal: the best attempt, checked by forward kinematics.
+/// The answer to one goal: the best attempt, checked by forward kinematics
+/// (and parry, with obstacles).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Solution {
     /// Outcome.
@@ -119,14 +184,21 @@ pub struct Solution {
     pub orientation_error: f64,
     /// Checks the best attempt failed.
     pub failures: Failures,
+    /// Smallest clearance of the best attempt and between what (`None`
+    /// without obstacles).
+    pub clearance: Option<Clearance>,
     /// Largest misfit of a body in the recovery, metres.
     pub recovery_residual: f64,
     /// Attempts made.
     pub attempts: usize,
     /// Trust-region iterations over all attempts.
     pub iterations: usize,
-    /// Final cost of the best attempt's Riemannian solve.
+    /// Final cost of the best attempt's Riemannian solve (model units).
     pub cost: f64,
+    /// What polish did on the best attempt, if it ran.
+    pub polish: Option<PolishReport>,
+    /// Whether the answer came from polishing the start alone (warm start).
+    pub warm: bool,
     /// Wall-clock time of the whole solve.
     pub time: Duration,
     /// Seed of the random restarts.
@@ -135,7 +207,10 @@ pub struct Solution {
 
 struct Model {
     chain: Chain,
+    obstacles: Vec<Obstacle>,
     spheres: Vec<Sphere>,
+    collision: Option<CollisionModel>,
+    warnings: Vec<String>,
     graph_settings: GraphSettings,
     graphs: [OnceLock<Graph>; 3],
 }
@@ -147,11 +222,23 @@ impl Model {
             GoalKind::Position => 1,
             GoalKind::Aim => 2,
         };
-        self.graphs[slot].get_or_init(|| Graph::new(&self.chain, kind, &self.spheres, &self.graph_settings))
+        self.graphs[slot]
+            .get_or_init(|| Graph::new(&self.chain, kind, &self.spheres, &self.graph_settings))
     }
 }
 
-/// Reusable inverse-kinematics solver for one chain (see the module docs).
+/// Reusable inverse-kinematics solver for one chain and obstacle set (see the
+/// module docs).
+///
+/// ```
+/// use edmik::{Chain, Goal, Settings, Solver, Status};
+/// let chain = Chain::planar(5);
+/// let goal = Goal::Pose(chain.fk(&[0.3, -0.2, 0.5, 0.1, -0.4]));
+/// let mut solver = Solver::new(chain, Settings::default());
+/// let sol = solver.solve(&goal);
+/// assert_eq!(sol.status, Status::Solved);
+/// assert!(sol.position_error < 1e-6);
+/// ```
 #[derive(Clone)]
 pub struct Solver {
     model: Arc<Model>,
@@ -163,16 +250,77 @@ pub struct Solver {
     extra: Vec<Edge>,
     frames: Vec<Isometry3<f64>>,
     q: Vec<f64>,
+    polisher: Polisher,
+}
+
+/// What one attempt produced.
+struct Attempt {
+    failures: Failures,
+    position_error: f64,
+    orientation_error: f64,
+    clearance: Option<Clearance>,
+    report: Option<Report>,
+    residual: f64,
+    polish: Option<PolishReport>,
+}
+
+impl Attempt {
+    /// Sort key: fewer pose failures, then no collision, then smaller error,
+    /// then more clearance.
+    fn key(&self) -> (usize, bool, f64, f64) {
+        (
+            self.failures.pose(),
+            self.failures.collision,
+            self.position_error + self.orientation_error,
+            -self.clearance.map_or(0.0, |c| c.distance),
+        )
+    }
 }
 
 impl Solver {
     /// A solver for `chain` in free space.
     pub fn new(chain: Chain, settings: Settings) -> Solver {
+        Solver::with_obstacles(chain, &[], settings)
+    }
+
+    /// A solver for `chain` among `obstacles` (base frame). Links without
+    /// usable collision geometry get a capsule (see
+    /// [`collision::resolve_colliders`]); [`Solver::warnings`] names them.
+    pub fn with_obstacles(mut chain: Chain, obstacles: &[Obstacle], settings: Settings) -> Solver {
         let n = chain.dof();
+        let checks = !obstacles.is_empty() || settings.collision.self_collision;
+        let mut warnings = Vec::new();
+        let mut collision = None;
+        if checks {
+            let fell_back = collision::resolve_colliders(&mut chain, &settings.collision);
+            if !fell_back.is_empty() {
+                warnings.push(format!(
+                    "links without usable collision geometry were given a capsule of radius {} m: {}",
+                    settings.collision.default_radius,
+                    fell_back.join(", ")
+                ));
+            }
+            collision = Some(CollisionModel::new(&chain, obstacles, &settings.collision));
+        }
+        let spheres = if settings.obstacle_model {
+            obstacles
+                .iter()
+                .flat_map(|o| o.covering_spheres(settings.cover_radius))
+                .map(|(center, radius)| Sphere { center, radius })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let polisher = Polisher::new(&chain);
+        let mut graph_settings = settings.graph.clone();
+        graph_settings.margin += settings.margin;
         let model = Model {
             chain,
-            spheres: Vec::new(),
-            graph_settings: settings.graph.clone(),
+            obstacles: obstacles.to_vec(),
+            spheres,
+            collision,
+            warnings,
+            graph_settings,
             graphs: Default::default(),
         };
         Solver {
@@ -184,12 +332,23 @@ impl Solver {
             extra: Vec::new(),
             frames: vec![Isometry3::identity(); n + 1],
             q: vec![0.0; n],
+            polisher,
         }
     }
 
-    /// The chain.
+    /// The chain (with its resolved collision geometry).
     pub fn chain(&self) -> &Chain {
         &self.model.chain
+    }
+
+    /// The obstacles.
+    pub fn obstacles(&self) -> &[Obstacle] {
+        &self.model.obstacles
+    }
+
+    /// Warnings from building the solver (links that fell back to capsules).
+    pub fn warnings(&self) -> &[String] {
+        &self.model.warnings
     }
 
     /// The distance graph for goals of `kind` (built on first use).
@@ -203,6 +362,23 @@ impl Solver {
         self.model.graph(GoalKind::of(goal));
     }
 
+    /// Names a clearance: `link ↔ obstacle i` or `link ↔ link`.
+    pub fn describe(&self, c: &Clearance) -> String {
+        let links = &self.model.chain.links;
+        match c.other {
+            Other::Obstacle(i) => format!("{} ↔ obstacle {i}", links[c.link].name),
+            Other::Link(j) => format!("{} ↔ {}", links[c.link].name, links[j].name),
+        }
+    }
+
+    /// Smallest clearance at configuration `q` (`None` with nothing to check).
+    pub fn clearance(&mut self, q: &[f64]) -> Option<Clearance> {
+        let model = &self.model;
+        let col = model.collision.as_ref()?;
+        model.chain.body_frames(q, &mut self.frames);
+        col.clearance(&model.chain, &self.frames)
+    }
+
     /// Solves for `goal` starting from the zero configuration.
     pub fn solve(&mut self, goal: &Goal) -> Solution {
         let zero = vec![0.0; self.chain().dof()];
@@ -211,12 +387,22 @@ impl Solver {
 
     /// Solves for `goal`, the first attempt starting from `start`.
     pub fn solve_from(&mut self, goal: &Goal, start: &[f64]) -> Solution {
+        self.run(goal, start, false)
+    }
+
+    /// Warm start for a planner tracking a moving goal: polishes `previous`
+    /// (an earlier answer, for a nearby goal) towards `goal` first, and runs
+    /// the full pipeline from `previous` only if that answer fails a check.
+    pub fn track(&mut self, goal: &Goal, previous: &[f64]) -> Solution {
+        self.run(goal, previous, true)
+    }
+
+    fn run(&mut self, goal: &Goal, start: &[f64], warm: bool) -> Solution {
         let t0 = Instant::now();
         let model = Arc::clone(&self.model);
         let chain = &model.chain;
-        let mut rng = ChaCha8Rng::seed_from_u64(self.settings.seed);
-        let mut best: Option<Solution> = None;
-        let mut iterations = 0;
+        assert_eq!(start.len(), chain.dof(), "one start angle per joint");
+        let seed = self.settings.seed;
         let excess = unreachable_by(chain, goal);
         if excess > 0.0 {
             return Solution {
@@ -226,69 +412,96 @@ impl Solver {
                 orientation_error: f64::NAN,
                 failures: Failures {
                     position: true,
-                    orientation: false,
-                    limits: false,
+                    ..Failures::default()
                 },
+                clearance: None,
                 recovery_residual: 0.0,
                 attempts: 0,
                 iterations: 0,
                 cost: f64::NAN,
+                polish: None,
+                warm: false,
                 time: t0.elapsed(),
-                seed: self.settings.seed,
+                seed,
             };
         }
-        let mut attempt = 0;
-        while attempt < self.settings.max_attempts.max(1) {
-            if attempt == 0 {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut best: Option<(Attempt, Vec<f64>)> = None;
+        let mut iterations = 0;
+        let mut attempts = 0;
+        let mut warm_win = false;
+        if warm && self.settings.polish {
+            self.q.copy_from_slice(start);
+            let polish = self.polish(&model, goal);
+            let a = self.verify(&model, goal, None, 0.0, Some(polish));
+            warm_win = a.failures.none();
+            best = Some((a, self.q.clone()));
+        }
+        while !warm_win && attempts < self.settings.max_attempts.max(1) {
+            if attempts == 0 {
                 self.q.copy_from_slice(start);
                 chain.clamp(&mut self.q);
             } else {
-                chain.random_config_into(&mut rng, &mut self.q);
+                self.random_start(&model, &mut rng);
             }
-            attempt += 1;
-            let (report, residual) = self.attempt(&model, goal);
+            attempts += 1;
+            let (report, residual) = self.edm(&model, goal);
             iterations += report.iterations;
-            let tip = chain.fk(&self.q);
-            let (pe, oe) = goal.errors(&tip);
-            let failures = Failures {
-                position: !(pe <= self.settings.position_tolerance),
-                orientation: !(oe <= self.settings.orientation_tolerance),
-                limits: !chain.within_limits(&self.q, self.settings.limit_tolerance),
-            };
-            let better = best.as_ref().is_none_or(|b| {
-                (failures.count(), pe + oe) < (b.failures.count(), b.position_error + b.orientation_error)
-            });
-            if better {
-                best = Some(Solution {
-                    status: if failures.none() { Status::Solved } else { Status::NotConverged },
-                    q: self.q.clone(),
-                    position_error: pe,
-                    orientation_error: oe,
-                    failures,
-                    recovery_residual: residual,
-                    attempts: 0,
-                    iterations: 0,
-                    cost: report.cost,
-                    time: Duration::ZERO,
-                    seed: self.settings.seed,
-                });
+            let polish = self.settings.polish.then(|| self.polish(&model, goal));
+            let a = self.verify(&model, goal, Some(report), residual, polish);
+            let done = a.failures.none();
+            if best.as_ref().is_none_or(|(b, _)| a.key() < b.key()) {
+                best = Some((a, self.q.clone()));
             }
-            if failures.none() {
-                break;
-            }
-            if self.settings.time_budget.is_some_and(|b| t0.elapsed() >= b) {
+            if done || self.settings.time_budget.is_some_and(|b| t0.elapsed() >= b) {
                 break;
             }
         }
-        let mut sol = best.expect("at least one attempt");
-        sol.attempts = attempt;
-        sol.iterations = iterations;
-        sol.time = t0.elapsed();
-        sol
+        let (a, q) = best.expect("at least one attempt");
+        let status = if a.failures.none() {
+            Status::Solved
+        } else if a.failures.pose() == 0 {
+            Status::NoCollisionFreeSolution
+        } else {
+            Status::NotConverged
+        };
+        Solution {
+            status,
+            q,
+            position_error: a.position_error,
+            orientation_error: a.orientation_error,
+            failures: a.failures,
+            clearance: a.clearance,
+            recovery_residual: a.residual,
+            attempts,
+            iterations,
+            cost: a.report.map_or(0.0, |r| r.cost),
+            polish: a.polish,
+            warm: warm_win,
+            time: t0.elapsed(),
+            seed,
+        }
+    }
+
+    /// A random configuration within limits into `self.q`: the first of a few
+    /// draws that is collision-free, else the last draw.
+    fn random_start(&mut self, model: &Model, rng: &mut ChaCha8Rng) {
+        let chain = &model.chain;
+        for _ in 0..16 {
+            chain.random_config_into(rng, &mut self.q);
+            let Some(col) = &model.collision else { return };
+            chain.body_frames(&self.q, &mut self.frames);
+            if col
+                .clearance(chain, &self.frames)
+                .is_none_or(|c| c.distance >= self.settings.margin)
+            {
+                return;
+            }
+        }
     }
 
     /// One Riemannian solve from `self.q`, recovered into `self.q`.
-    fn attempt(&mut self, model: &Model, goal: &Goal) -> (Report, f64) {
+    fn edm(&mut self, model: &Model, goal: &Goal) -> (Report, f64) {
         let chain = &model.chain;
         let graph = model.graph(GoalKind::of(goal));
         let len = graph.len() * graph.dim;
@@ -296,10 +509,10 @@ impl Solver {
         self.target.resize(len, 0.0);
         graph.points_at(chain, &self.q, &mut self.frames, &mut self.x);
         graph.place_anchors(chain, goal, &mut self.target);
-        let anchors = self.settings.anchors;
-        self.extra.clear();
         // Both variants start with the anchors at their known places.
         graph.place_anchors(chain, goal, &mut self.x);
+        let anchors = self.settings.anchors;
+        self.extra.clear();
         if anchors == Anchors::Free {
             graph.anchor_edges(&self.target, &mut self.extra);
         }
@@ -307,7 +520,11 @@ impl Solver {
             graph,
             extra: &self.extra,
         };
-        let report = riemannian::solve(&cost, anchors, &mut self.x, &mut self.ws, &self.settings.trust_region);
+        let mut tr = self.settings.trust_region.clone();
+        if self.settings.polish {
+            tr.cost_tolerance = tr.cost_tolerance.max(self.settings.polish_handoff);
+        }
+        let report = riemannian::solve(&cost, anchors, &mut self.x, &mut self.ws, &tr);
         if anchors == Anchors::Free {
             recover::align_anchors(graph, &mut self.x, &self.target);
         }
@@ -317,14 +534,51 @@ impl Solver {
         chain.clamp(&mut self.q);
         (report, residual)
     }
+
+    /// Polishes `self.q` towards `goal` with the QP.
+    fn polish(&mut self, model: &Model, goal: &Goal) -> PolishReport {
+        let mut ps = self.settings.polish_settings.clone();
+        ps.margin = self.settings.margin;
+        let contacts = model.collision.as_ref().map(|c| c as &dyn ContactSource);
+        self.polisher.polish(&model.chain, goal, &mut self.q, contacts, &ps)
+    }
+
+    /// Checks `self.q` by forward kinematics, limits and parry.
+    fn verify(
+        &mut self,
+        model: &Model,
+        goal: &Goal,
+        report: Option<Report>,
+        residual: f64,
+        polish: Option<PolishReport>,
+    ) -> Attempt {
+        let chain = &model.chain;
+        chain.body_frames(&self.q, &mut self.frames);
+        let (pe, oe) = goal.errors(&chain.tip_pose(&self.frames));
+        let clearance = model.collision.as_ref().and_then(|c| c.clearance(chain, &self.frames));
+        let failures = Failures {
+            position: !(pe <= self.settings.position_tolerance),
+            orientation: !(oe <= self.settings.orientation_tolerance),
+            limits: !chain.within_limits(&self.q, self.settings.limit_tolerance),
+            collision: clearance.is_some_and(|c| !(c.distance >= self.settings.margin)),
+        };
+        Attempt {
+            failures,
+            position_error: pe,
+            orientation_error: oe,
+            clearance,
+            report,
+            residual,
+            polish,
+        }
+    }
 }
 
 /// How far (metres) `goal` lies beyond what the chain can reach; ≤ 0 when it
 /// may be reachable.
 pub fn unreachable_by(chain: &Chain, goal: &Goal) -> f64 {
     let shoulder = chain.shoulder();
-    let tip_excess = (goal.position() - shoulder).norm() - chain.reach();
-    let mut excess = tip_excess;
+    let mut excess = (goal.position() - shoulder).norm() - chain.reach();
     if let Goal::Pose(g) = goal {
         // The last joint's origin is fixed by a pose goal.
         let last = g * chain.tip.inverse();

@@ -60,6 +60,15 @@ struct PipelineArgs {
     /// Trust-region iteration budget per attempt.
     #[arg(long, default_value_t = 500)]
     max_iterations: usize,
+    /// Skip the QP polish of the recovered angles.
+    #[arg(long)]
+    no_polish: bool,
+    /// Leave obstacles out of the distance model (only check them afterwards).
+    #[arg(long)]
+    no_obstacle_model: bool,
+    /// Most attempts per goal (overrides a scene's `restarts`).
+    #[arg(long)]
+    attempts: Option<usize>,
 }
 
 impl PipelineArgs {
@@ -69,6 +78,11 @@ impl PipelineArgs {
             s.anchors = edmik::riemannian::Anchors::Free;
         }
         s.trust_region.max_iterations = self.max_iterations;
+        s.polish = !self.no_polish;
+        s.obstacle_model = !self.no_obstacle_model;
+        if let Some(n) = self.attempts {
+            s.max_attempts = n;
+        }
         s
     }
 }
