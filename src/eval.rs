@@ -211,3 +211,228 @@ pub fn table_rows(ur10: &Path, robots_dir: Option<&Path>) -> crate::Result<(Vec<
     }
     Ok((rows, notes))
 }
+
+/// Success and time of one pipeline configuration on a scene's goals.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct StageResult {
+    /// Fraction of goals solved (pose, limits and clearance checked).
+    pub success_rate: f64,
+    /// Fraction of goals whose answer is parry-verified clear.
+    pub collision_free_rate: f64,
+    /// Mean time per goal, ms.
+    pub mean_ms: f64,
+    /// Median time per goal, ms.
+    pub median_ms: f64,
+    /// 95th percentile time per goal, ms.
+    pub p95_ms: f64,
+}
+
+/// The contribution of each step: the Riemannian solve alone (one attempt),
+/// with polish (one attempt), and the default pipeline (with restarts).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Ablation {
+    /// Riemannian solve and recovery, one attempt.
+    pub edm_only: StageResult,
+    /// Plus the QP polish, one attempt.
+    pub edm_polish: StageResult,
+    /// The pipeline as configured (polish and restarts).
+    pub default: StageResult,
+}
+
+/// The outcome of a scene's goals.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct SceneRun {
+    /// Scene name.
+    pub scene: String,
+    /// Robot name.
+    pub robot: String,
+    /// Number of goals run.
+    pub goals: usize,
+    /// Fraction solved.
+    pub success_rate: f64,
+    /// Fraction whose answer is collision-free (parry).
+    pub collision_free_rate: f64,
+    /// Mean time per goal, ms.
+    pub mean_ms: f64,
+    /// Median time per goal, ms.
+    pub median_ms: f64,
+    /// 95th percentile time per goal, ms.
+    pub p95_ms: f64,
+    /// Goals per status.
+    pub statuses: std::collections::BTreeMap<String, usize>,
+    /// Largest position error among solved goals, metres.
+    pub max_position_error: f64,
+    /// Largest orientation error among solved goals, radians.
+    pub max_orientation_error: f64,
+    /// Smallest clearance among solved goals, metres (`None` without
+    /// obstacles).
+    pub min_clearance: Option<f64>,
+    /// Mean attempts per goal.
+    pub mean_attempts: f64,
+    /// Per-step contribution (when asked for).
+    pub ablation: Option<Ablation>,
+    /// Warnings (collision geometry fallbacks, fewer goals than asked).
+    pub warnings: Vec<String>,
+}
+
+/// The solver settings a scene asks for, on top of `base`.
+pub fn scene_settings(scene: &crate::scene::Scene, base: &Settings) -> Settings {
+    let mut s = base.clone();
+    s.margin = scene.options.margin;
+    s.max_attempts = scene.options.restarts;
+    s.time_budget = Some(scene.options.time_budget());
+    s.seed = scene.options.seed;
+    s.collision.self_collision = scene.options.self_collision;
+    s
+}
+
+/// Goals from forward kinematics of random configurations within limits that
+/// are collision-free (clearance ≥ the margin). Draws at most `max_draws`
+/// configurations; fewer goals than asked come back when the free space is
+/// too small for that.
+pub fn random_goals(solver: &mut Solver, count: usize, seed: u64, max_draws: usize) -> Vec<Goal> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let chain = solver.chain().clone();
+    let margin = solver.settings.margin;
+    let mut q = vec![0.0; chain.dof()];
+    let mut goals = Vec::with_capacity(count);
+    for _ in 0..max_draws {
+        if goals.len() == count {
+            break;
+        }
+        chain.random_config_into(&mut rng, &mut q);
+        if solver.clearance(&q).is_none_or(|c| c.distance >= margin) {
+            goals.push(goal_of(&chain, &q));
+        }
+    }
+    goals
+}
+
+/// A seed for goal `i` of a run seeded with `seed`.
+pub fn goal_seed(seed: u64, i: usize) -> u64 {
+    seed ^ (i as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+}
+
+/// Solves `goals` with `solver` (goal `i` with seed [`goal_seed`]), on
+/// `threads` threads; the answers do not depend on the thread count.
+pub fn solve_all(solver: &Solver, goals: &[Goal], threads: usize) -> Vec<crate::ik::Solution> {
+    use rayon::prelude::*;
+    let base = solver.settings.seed;
+    let work = |s: &mut Solver, (i, g): (usize, &Goal)| {
+        s.settings.seed = goal_seed(base, i);
+        s.prepare(g);
+        s.solve(g)
+    };
+    if threads <= 1 {
+        let mut s = solver.clone();
+        return goals.iter().enumerate().map(|ig| work(&mut s, ig)).collect();
+    }
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build();
+    match pool {
+        Ok(pool) => pool.install(|| {
+            goals
+                .par_iter()
+                .enumerate()
+                .map_init(|| solver.clone(), work)
+                .collect()
+        }),
+        Err(_) => solve_all(solver, goals, 1),
+    }
+}
+
+fn stage(sols: &[crate::ik::Solution]) -> StageResult {
+    let n = sols.len().max(1) as f64;
+    let times: Vec<Duration> = sols.iter().map(|s| s.time).collect();
+    let t = Timing::of(&times);
+    StageResult {
+        success_rate: sols.iter().filter(|s| s.status == Status::Solved).count() as f64 / n,
+        collision_free_rate: sols
+            .iter()
+            .filter(|s| !s.failures.collision && !matches!(s.status, Status::Unreachable { .. }))
+            .count() as f64
+            / n,
+        mean_ms: t.mean_ms,
+        median_ms: t.median_ms,
+        p95_ms: t.p95_ms,
+    }
+}
+
+/// Runs a scene: its explicit goals, or else its random goals; with
+/// `ablation`, also the pipeline without restarts and without polish.
+pub fn run_scene(
+    scene: &crate::scene::Scene,
+    base: &Settings,
+    threads: usize,
+    ablation: bool,
+) -> Result<SceneRun, String> {
+    let settings = scene_settings(scene, base);
+    let mut solver = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, settings.clone());
+    let mut warnings = solver.warnings().to_vec();
+    let goals = if !scene.goals.is_empty() {
+        scene.goals.clone()
+    } else if let Some(rg) = scene.random_goals {
+        let max_draws = 2_000_000;
+        let goals = random_goals(&mut solver, rg.count, rg.seed, max_draws);
+        if goals.is_empty() {
+            warnings.push(format!(
+                "no collision-free configuration within the joint limits in {max_draws} random draws: no goal can be drawn"
+            ));
+            return Ok(SceneRun {
+                scene: scene.name.clone(),
+                robot: scene.chain.name.clone(),
+                warnings,
+                ..SceneRun::default()
+            });
+        }
+        if goals.len() < rg.count {
+            warnings.push(format!(
+                "only {} of {} random goals drawn: collision-free configurations are rare ({} in {max_draws} draws)",
+                goals.len(),
+                rg.count,
+                goals.len()
+            ));
+        }
+        goals
+    } else {
+        return Err("the scene has neither goals nor random_goals".to_string());
+    };
+    let sols = solve_all(&solver, &goals, threads);
+    let main = stage(&sols);
+    let mut statuses = std::collections::BTreeMap::new();
+    for s in &sols {
+        *statuses.entry(s.status.as_str().to_string()).or_insert(0) += 1;
+    }
+    let solved: Vec<&crate::ik::Solution> = sols.iter().filter(|s| s.status == Status::Solved).collect();
+    let ablation = ablation.then(|| {
+        let mut one = settings.clone();
+        one.max_attempts = 1;
+        let with_polish = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, one.clone());
+        one.polish = false;
+        let edm = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, one);
+        Ablation {
+            edm_only: stage(&solve_all(&edm, &goals, threads)),
+            edm_polish: stage(&solve_all(&with_polish, &goals, threads)),
+            default: main,
+        }
+    });
+    Ok(SceneRun {
+        scene: scene.name.clone(),
+        robot: scene.chain.name.clone(),
+        goals: goals.len(),
+        success_rate: main.success_rate,
+        collision_free_rate: main.collision_free_rate,
+        mean_ms: main.mean_ms,
+        median_ms: main.median_ms,
+        p95_ms: main.p95_ms,
+        statuses,
+        max_position_error: solved.iter().map(|s| s.position_error).fold(0.0, f64::max),
+        max_orientation_error: solved.iter().map(|s| s.orientation_error).fold(0.0, f64::max),
+        min_clearance: solved
+            .iter()
+            .filter_map(|s| s.clearance.map(|c| c.distance))
+            .reduce(f64::min),
+        mean_attempts: sols.iter().map(|s| s.attempts as f64).sum::<f64>() / sols.len().max(1) as f64,
+        ablation,
+        warnings,
+    })
+}

@@ -1,5 +1,4 @@
-//! edmik: collision-free inverse kinematics as low-rank Euclidean distance
-//! matrix completion.
+#![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 
 pub mod error;
@@ -15,6 +14,8 @@ pub mod eval;
 
 pub use error::{Error, Result};
 pub use robot::{Chain, ChainKind, Collider, Joint, Limits, Link, Shape};
-pub use scene::{Goal, Obstacle};
+pub use scene::{Goal, Obstacle, RandomGoals, Scene, SceneOptions, load_any, load_reference};
+pub use collision::{Clearance, CollisionModel, CollisionSettings};
+pub use polish::{PolishSettings, Polisher};
 pub use ik::{Settings, Solution, Solver, Status};
 pub use nalgebra;

@@ -7,7 +7,7 @@ use clap::{Parser, Subcommand};
 use edmik::eval::{self, Row};
 use edmik::ik::{Settings, Solution};
 use edmik::nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
-use edmik::{Chain, Goal};
+use edmik::{Chain, Goal, Solver};
 use serde_json::json;
 
 #[derive(Parser)]
@@ -112,6 +112,13 @@ struct SolveArgs {
     /// Goal orientation as roll,pitch,yaw (fixed axes, radians).
     #[arg(long, value_delimiter = ',', num_args = 3, allow_negative_numbers = true)]
     rpy: Option<Vec<f64>>,
+    /// Solve a scene's goals in sequence, each warm-started from the answer
+    /// before (polish first, the full pipeline only if that fails).
+    #[arg(long)]
+    warm_start: bool,
+    /// Folder of the URDFs named by a reference file.
+    #[arg(long)]
+    robots: Option<PathBuf>,
     #[command(flatten)]
     pipeline: PipelineArgs,
     /// Print JSON.
@@ -127,6 +134,12 @@ struct BatchArgs {
     /// Folder of the URDFs named by reference files.
     #[arg(long)]
     robots: Option<PathBuf>,
+    /// Worker threads (answers do not depend on it; timings do).
+    #[arg(long, default_value_t = 1)]
+    threads: usize,
+    /// Skip the per-step comparison (EDM only, EDM + polish, default).
+    #[arg(long)]
+    no_ablation: bool,
     #[command(flatten)]
     pipeline: PipelineArgs,
     /// Print JSON.
@@ -228,7 +241,8 @@ fn goal_from_args(chain: &Chain, a: &SolveArgs) -> edmik::Result<Goal> {
     })
 }
 
-fn solution_json(chain: &Chain, sol: &Solution) -> serde_json::Value {
+fn solution_json(solver: &Solver, sol: &Solution) -> serde_json::Value {
+    let chain = solver.chain();
     json!({
         "status": sol.status.as_str(),
         "unreachable_by": match sol.status { edmik::Status::Unreachable { excess } => Some(excess), _ => None },
@@ -237,10 +251,14 @@ fn solution_json(chain: &Chain, sol: &Solution) -> serde_json::Value {
         "position_error": finite(sol.position_error),
         "orientation_error": finite(sol.orientation_error),
         "within_limits": !sol.failures.limits,
-        "failed": failed(sol),
+        "failed": sol.failures.names(),
+        "min_clearance": sol.clearance.map(|c| c.distance),
+        "clearance_pair": sol.clearance.map(|c| solver.describe(&c)),
         "recovery_residual": sol.recovery_residual,
         "attempts": sol.attempts,
         "iterations": sol.iterations,
+        "polish_steps": sol.polish.map(|p| p.steps),
+        "warm": sol.warm,
         "time_ms": sol.time.as_secs_f64() * 1e3,
         "seed": sol.seed,
     })
@@ -250,22 +268,8 @@ fn finite(x: f64) -> Option<f64> {
     x.is_finite().then_some(x)
 }
 
-fn failed(sol: &Solution) -> Vec<&'static str> {
-    let f = sol.failures;
-    let mut out = Vec::new();
-    if f.position {
-        out.push("position");
-    }
-    if f.orientation {
-        out.push("orientation");
-    }
-    if f.limits {
-        out.push("limits");
-    }
-    out
-}
-
-fn print_solution(chain: &Chain, label: &str, sol: &Solution) {
+fn print_solution(solver: &Solver, label: &str, sol: &Solution) {
+    let chain = solver.chain();
     println!("{label}: {}", sol.status.as_str());
     if let edmik::Status::Unreachable { excess } = sol.status {
         println!("  the goal lies {excess:.4} m beyond the chain's reach");
@@ -275,22 +279,28 @@ fn print_solution(chain: &Chain, label: &str, sol: &Solution) {
         println!("  {:<24} {:>+10.6} rad", j.name, q);
     }
     println!(
-        "  position error {:.3e} m, orientation error {:.3e} rad, {} attempt(s), {} iterations, {:.3} ms",
-        sol.position_error,
-        sol.orientation_error,
+        "  position error {:.3e} m, orientation error {:.3e} rad",
+        sol.position_error, sol.orientation_error
+    );
+    if let Some(c) = sol.clearance {
+        println!("  min clearance {:+.4} m ({})", c.distance, solver.describe(&c));
+    }
+    println!(
+        "  {} attempt(s){}, {} iterations, {:.3} ms",
         sol.attempts,
+        if sol.warm { " (warm start: polish only)" } else { "" },
         sol.iterations,
         sol.time.as_secs_f64() * 1e3
     );
-    let f = failed(sol);
+    let f = sol.failures.names();
     if !f.is_empty() {
         println!("  failed: {}", f.join(", "));
     }
 }
 
 fn solve(a: SolveArgs) -> edmik::Result<ExitCode> {
-    if a.scene.is_some() {
-        return Err(edmik::Error::Invalid("scene files are not supported yet".into()));
+    if let Some(path) = &a.scene {
+        return solve_scenes(path, &a);
     }
     let chain = match (&a.urdf, &a.builtin) {
         (Some(u), _) => {
@@ -307,21 +317,146 @@ fn solve(a: SolveArgs) -> edmik::Result<ExitCode> {
         }
     };
     let goal = goal_from_args(&chain, &a)?;
-    let mut solver = edmik::Solver::new(chain.clone(), a.pipeline.settings());
+    let mut settings = a.pipeline.settings();
+    if a.pipeline.attempts.is_none() {
+        settings.max_attempts = 50;
+    }
+    let mut solver = Solver::new(chain, settings);
     let sol = solver.solve(&goal);
     if a.json {
-        println!("{}", json!({ "goals": [solution_json(&chain, &sol)] }));
+        println!("{}", json!({ "goals": [solution_json(&solver, &sol)] }));
     } else {
-        print_solution(&chain, "goal 0", &sol);
+        print_solution(&solver, "goal 0", &sol);
     }
-    Ok(if sol.status == edmik::Status::Solved {
+    Ok(exit_for(&[sol]))
+}
+
+fn exit_for(sols: &[Solution]) -> ExitCode {
+    if sols.iter().all(|s| s.status == edmik::Status::Solved) {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)
-    })
+    }
+}
+
+fn solve_scenes(path: &Path, a: &SolveArgs) -> edmik::Result<ExitCode> {
+    if a.urdf.is_some() || a.builtin.is_some() || a.position.is_some() {
+        return Err(edmik::Error::Invalid(
+            "a scene file brings its own robot and goals: drop --urdf/--builtin/--position".into(),
+        ));
+    }
+    let scenes = edmik::scene::load_any(path, a.robots.as_deref())?;
+    let mut out = Vec::new();
+    let mut all = Vec::new();
+    for scene in &scenes {
+        let settings = eval::scene_settings(scene, &a.pipeline.settings());
+        let mut solver = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, settings);
+        let goals = if scene.goals.is_empty() {
+            let count = scene.random_goals.map_or(0, |r| r.count);
+            let seed = scene.random_goals.map_or(0, |r| r.seed);
+            eval::random_goals(&mut solver, count, seed, 2_000_000)
+        } else {
+            scene.goals.clone()
+        };
+        if !a.json {
+            println!("scene {} ({}): {} goal(s)", scene.name, scene.chain.name, goals.len());
+            for w in solver.warnings() {
+                println!("  warning: {w}");
+            }
+            if goals.is_empty() {
+                println!("  no goals: no collision-free configuration found to draw random goals from");
+            }
+        }
+        let mut sols = Vec::new();
+        let mut previous: Option<Vec<f64>> = None;
+        let base_seed = solver.settings.seed;
+        for (i, goal) in goals.iter().enumerate() {
+            solver.settings.seed = eval::goal_seed(base_seed, i);
+            let sol = match (&previous, a.warm_start) {
+                (Some(p), true) => solver.track(goal, p),
+                _ => solver.solve(goal),
+            };
+            if sol.status == edmik::Status::Solved {
+                previous = Some(sol.q.clone());
+            }
+            if !a.json {
+                print_solution(&solver, &format!("  goal {i}"), &sol);
+            }
+            sols.push(sol);
+        }
+        out.push(json!({
+            "scene": scene.name,
+            "robot": scene.chain.name,
+            "warnings": solver.warnings(),
+            "goals": sols.iter().map(|s| solution_json(&solver, s)).collect::<Vec<_>>(),
+        }));
+        all.extend(sols);
+    }
+    if a.json {
+        println!("{}", json!({ "scenes": out }));
+    }
+    Ok(exit_for(&all))
 }
 
 fn batch(a: BatchArgs) -> edmik::Result<ExitCode> {
-    let _ = (&a.scenes, &a.robots, &a.json, Path::new("."));
-    Err(edmik::Error::Invalid("batch is not supported yet".into()))
+    let settings = a.pipeline.settings();
+    let mut runs = Vec::new();
+    let mut errors = Vec::new();
+    if !a.json {
+        println!(
+            "{:<28} {:<14} {:>5} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}",
+            "scene", "robot", "goals", "success%", "free%", "mean ms", "median", "p95", "EDM%", "+polish%"
+        );
+    }
+    for path in &a.scenes {
+        let scenes = match edmik::scene::load_any(path, a.robots.as_deref()) {
+            Ok(s) => s,
+            Err(e) => {
+                eprintln!("edmik: {e}");
+                errors.push(json!({ "scene": path.display().to_string(), "error": e.to_string() }));
+                continue;
+            }
+        };
+        for scene in &scenes {
+            match eval::run_scene(scene, &settings, a.threads, !a.no_ablation) {
+                Ok(run) => {
+                    if !a.json {
+                        let ab = |f: fn(&eval::Ablation) -> f64| {
+                            run.ablation.as_ref().map_or("-".to_string(), |x| pct(f(x)))
+                        };
+                        println!(
+                            "{:<28} {:<14} {:>5} {:>8} {:>8} {:>8.3} {:>8.3} {:>8.3} {:>8} {:>8}",
+                            run.scene,
+                            run.robot,
+                            run.goals,
+                            pct(run.success_rate),
+                            pct(run.collision_free_rate),
+                            run.mean_ms,
+                            run.median_ms,
+                            run.p95_ms,
+                            ab(|x| x.edm_only.success_rate),
+                            ab(|x| x.edm_polish.success_rate),
+                        );
+                        for w in &run.warnings {
+                            println!("    warning: {w}");
+                        }
+                    }
+                    runs.push(run);
+                }
+                Err(e) => {
+                    let msg = format!("{}: {e}", scene.name);
+                    if a.json {
+                        eprintln!("edmik: {msg}");
+                    } else {
+                        println!("{:<28} {:<14} error: {e}", scene.name, scene.chain.name);
+                    }
+                    errors.push(json!({ "scene": scene.name, "error": e }));
+                }
+            }
+        }
+    }
+    if a.json {
+        println!("{}", json!({ "scenes": runs, "errors": errors }));
+    }
+    Ok(if errors.is_empty() { ExitCode::SUCCESS } else { ExitCode::from(2) })
 }

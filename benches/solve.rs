@@ -1,0 +1,176 @@
+//! One solve of each table row, forward kinematics, graph building, the
+//! per-iteration cost of the Riemannian solver against the number of known
+//! distances (planar-10/100/1000), and a planner's warm start.
+//!
+//! `cargo bench --bench solve`; robots from `scenes/robots/` (bundled) and,
+//! for the extra rows, `../shared/robots/` (skipped with a note if absent).
+
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use edmik::eval::goal_of;
+use edmik::graph::{GoalKind, Graph, GraphSettings};
+use edmik::riemannian::Cost;
+use edmik::{Chain, Goal, Settings, Solver};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::hint::black_box;
+use std::time::Duration;
+
+/// Goals from forward kinematics of random configurations within limits.
+fn goals(chain: &Chain, n: usize, seed: u64) -> Vec<Goal> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..n).map(|_| goal_of(chain, &chain.random_config(&mut rng))).collect()
+}
+
+fn with_limits(mut chain: Chain, seed: u64) -> Chain {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let w: Vec<f64> = (0..chain.limitable_joints())
+        .map(|_| rng.random_range(0.2..=std::f64::consts::PI))
+        .collect();
+    chain.set_symmetric_limits(&w);
+    chain
+}
+
+fn rows() -> Vec<(String, Chain)> {
+    let mut ur10 = Chain::from_urdf_file("scenes/robots/ur10.urdf", "world", "ee_link")
+        .expect("bundled UR10 URDF");
+    for j in &mut ur10.joints {
+        j.limits = None;
+    }
+    let mut out = Vec::new();
+    for (name, chain) in [
+        ("planar-10", Chain::planar(10)),
+        ("planar-100", Chain::planar(100)),
+        ("spherical-10", Chain::spherical(10)),
+        ("spherical-100", Chain::spherical(100)),
+        ("ur10", ur10),
+    ] {
+        out.push((name.to_string(), chain.clone()));
+        out.push((format!("{name}*"), with_limits(chain, 7)));
+    }
+    for (name, file, base, tip) in [
+        ("panda", "panda.urdf", "panda_link0", "panda_link8"),
+        ("iiwa14", "iiwa14.urdf", "base_link", "tool0"),
+    ] {
+        match Chain::from_urdf_file(format!("../shared/robots/{file}"), base, tip) {
+            Ok(c) => out.push((name.to_string(), c)),
+            Err(_) => eprintln!("note: ../shared/robots/{file} not found; row {name} skipped"),
+        }
+    }
+    out
+}
+
+fn solve_rows(c: &mut Criterion) {
+    let mut group = c.benchmark_group("solve");
+    group.sample_size(10).measurement_time(Duration::from_secs(3));
+    for (name, chain) in rows() {
+        let goals = goals(&chain, 32, 1);
+        let mut solver = Solver::new(chain, Settings::default());
+        solver.prepare(&goals[0]);
+        let mut i = 0;
+        group.bench_function(BenchmarkId::new("row", &name), |b| {
+            b.iter(|| {
+                i = (i + 1) % goals.len();
+                black_box(solver.solve(&goals[i]))
+            })
+        });
+    }
+    group.finish();
+}
+
+fn kinematics(c: &mut Criterion) {
+    let chain = Chain::from_urdf_file("scenes/robots/ur10.urdf", "world", "ee_link").unwrap();
+    let q = [0.3, -1.2, 1.4, -0.5, 0.9, 0.2];
+    let mut frames = vec![edmik::nalgebra::Isometry3::identity(); chain.dof() + 1];
+    c.bench_function("fk/ur10", |b| {
+        b.iter(|| {
+            chain.body_frames(black_box(&q), &mut frames);
+            black_box(chain.tip_pose(&frames))
+        })
+    });
+    let mut jac = edmik::nalgebra::Matrix6xX::zeros(chain.dof());
+    c.bench_function("jacobian/ur10", |b| {
+        b.iter(|| {
+            chain.body_frames(black_box(&q), &mut frames);
+            chain.tip_jacobian_into(&frames, &mut jac);
+            black_box(jac[(0, 0)])
+        })
+    });
+    for (name, chain) in [
+        ("ur10", chain.clone()),
+        ("planar-100", Chain::planar(100)),
+        ("spherical-100", Chain::spherical(100)),
+    ] {
+        c.bench_function(&format!("graph/{name}"), |b| {
+            b.iter(|| black_box(Graph::new(&chain, GoalKind::Pose, &[], &GraphSettings::default())))
+        });
+    }
+}
+
+/// Cost + gradient and one Hessian-vector product on planar-10/100/1000 with
+/// limits: time per known distance stays flat (linear cost per iteration).
+fn per_iteration(c: &mut Criterion) {
+    let mut group = c.benchmark_group("iteration");
+    for n in [10usize, 100, 1000] {
+        let chain = with_limits(Chain::planar(n), 3);
+        let graph = Graph::new(&chain, GoalKind::Pose, &[], &GraphSettings::default());
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let q = chain.random_config(&mut rng);
+        let mut frames = vec![edmik::nalgebra::Isometry3::identity(); chain.dof() + 1];
+        let mut x = vec![0.0; graph.len() * graph.dim];
+        graph.points_at(&chain, &q, &mut frames, &mut x);
+        let xi: Vec<f64> = (0..x.len()).map(|i| ((i * 37) % 11) as f64 * 0.01).collect();
+        let mut g = vec![0.0; x.len()];
+        let mut h = vec![0.0; x.len()];
+        let cost = Cost { graph: &graph, extra: &[] };
+        let terms = graph.edges.len() + graph.bounds.len();
+        group.throughput(Throughput::Elements(terms as u64));
+        group.bench_function(BenchmarkId::new("cost_grad/planar", n), |b| {
+            b.iter(|| black_box(cost.eval(&x, Some(&mut g))))
+        });
+        group.bench_function(BenchmarkId::new("hess_vec/planar", n), |b| {
+            b.iter(|| {
+                cost.hess_vec(&x, &xi, &mut h);
+                black_box(h[0])
+            })
+        });
+    }
+    group.finish();
+}
+
+/// A planner tracking a goal that moves 1 cm / 0.05 rad from the last answer.
+fn warm_start(c: &mut Criterion) {
+    let chain = Chain::from_urdf_file("scenes/robots/ur10.urdf", "world", "ee_link").unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    let mut cases = Vec::new();
+    while cases.len() < 64 {
+        let q = chain.random_config(&mut rng);
+        let axis = edmik::nalgebra::Unit::new_normalize(edmik::nalgebra::Vector3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+        ));
+        let dir = edmik::nalgebra::Vector3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+        )
+        .normalize();
+        let pose = chain.fk(&q);
+        let moved = edmik::nalgebra::Isometry3::from_parts(
+            (pose.translation.vector + dir * 0.01).into(),
+            edmik::nalgebra::UnitQuaternion::from_axis_angle(&axis, 0.05) * pose.rotation,
+        );
+        cases.push((q, Goal::Pose(moved)));
+    }
+    let mut solver = Solver::new(chain, Settings::default());
+    let mut i = 0;
+    c.bench_function("warm_start/ur10 1cm 0.05rad", |b| {
+        b.iter(|| {
+            i = (i + 1) % cases.len();
+            black_box(solver.track(&cases[i].1, &cases[i].0))
+        })
+    });
+}
+
+criterion_group!(benches, solve_rows, kinematics, per_iteration, warm_start);
+criterion_main!(benches);
