@@ -120,6 +120,11 @@ pub fn paper_figures(robot: &str, limits: bool) -> Option<(f64, f64)> {
 /// configuration. Only the solve is timed (the graph of a row with random
 /// limits is rebuilt for every trial, before its clock starts).
 pub fn run_row(spec: &RowSpec, trials: usize, seed: u64, settings: &Settings) -> Row {
+    // The protocol: one attempt.
+    let settings = &Settings {
+        max_attempts: 1,
+        ..settings.clone()
+    };
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut chain = spec.chain.clone();
     let mut solver = Solver::new(chain.clone(), settings.clone());

@@ -84,7 +84,7 @@ impl Default for Settings {
             position_tolerance: 0.01,
             orientation_tolerance: 0.01,
             limit_tolerance: 1e-9,
-            max_attempts: 1,
+            max_attempts: 20,
             time_budget: None,
             seed: 0,
         }
@@ -97,6 +97,7 @@ impl Settings {
     pub fn edm_only() -> Settings {
         Settings {
             polish: false,
+            max_attempts: 1,
             ..Settings::default()
         }
     }

@@ -1,0 +1,183 @@
+//! The whole pipeline on bundled scenes: every reported success is checked
+//! again here, independently, by forward kinematics, the joint limits and
+//! parry; outcomes are statuses; answers are deterministic.
+
+use std::path::PathBuf;
+
+use edmik::eval::{self, goal_seed, solve_all};
+use edmik::nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
+use edmik::{Chain, CollisionModel, CollisionSettings, Goal, Obstacle, Scene, Settings, Solver, Status};
+
+fn bundled() -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir("scenes")
+        .expect("scenes folder")
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    files
+}
+
+/// Checks a solution independently of the solver's own verdict.
+fn check(scene: &Scene, solver: &Solver, goal: &Goal, sol: &edmik::Solution) {
+    let chain = solver.chain();
+    let (pe, oe) = goal.errors(&chain.fk(&sol.q));
+    assert!(pe < 0.01 && oe < 0.01, "{}: pose error {pe} / {oe}", scene.name);
+    assert!(chain.within_limits(&sol.q, 1e-9), "{}: outside limits", scene.name);
+    if !scene.obstacles.is_empty() {
+        let model = CollisionModel::new(chain, &scene.obstacles, &CollisionSettings::default());
+        let mut frames = vec![Isometry3::identity(); chain.dof() + 1];
+        chain.body_frames(&sol.q, &mut frames);
+        let c = model.clearance(chain, &frames).expect("obstacles to check");
+        assert!(
+            c.distance >= scene.options.margin,
+            "{}: clearance {} below margin",
+            scene.name,
+            c.distance
+        );
+    }
+}
+
+#[test]
+fn explicit_goals_of_bundled_scenes_are_solved_or_provably_unreachable() {
+    for path in bundled() {
+        let scene = Scene::load(&path).unwrap();
+        if scene.goals.is_empty() {
+            continue;
+        }
+        let settings = eval::scene_settings(&scene, &Settings::default());
+        let solver = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, settings);
+        let sols = solve_all(&solver, &scene.goals, 1);
+        for (goal, sol) in scene.goals.iter().zip(&sols) {
+            let excess = edmik::ik::unreachable_by(solver.chain(), goal);
+            if excess > 0.0 {
+                assert_eq!(sol.status, Status::Unreachable { excess }, "{}", scene.name);
+                continue;
+            }
+            assert_eq!(sol.status, Status::Solved, "{}: {:?}", scene.name, sol.failures);
+            check(&scene, &solver, goal, sol);
+        }
+    }
+}
+
+#[test]
+fn random_goals_of_bundled_scenes_are_solved_and_verified() {
+    // A sample of each scene's random goals (the full runs are `edmik batch`).
+    for path in bundled() {
+        let scene = Scene::load(&path).unwrap();
+        let Some(rg) = scene.random_goals else { continue };
+        let settings = eval::scene_settings(&scene, &Settings::default());
+        let mut solver = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, settings);
+        let goals = eval::random_goals(&mut solver, 10, rg.seed, 200_000);
+        if scene.name == "panda-octahedron" {
+            assert!(goals.is_empty(), "the Panda has no collision-free configuration there");
+            continue;
+        }
+        assert_eq!(goals.len(), 10, "{}", scene.name);
+        let sols = solve_all(&solver, &goals, 1);
+        let solved = sols.iter().filter(|s| s.status == Status::Solved).count();
+        for (goal, sol) in goals.iter().zip(&sols) {
+            if sol.status == Status::Solved {
+                check(&scene, &solver, goal, sol);
+            }
+        }
+        assert!(solved >= 9, "{}: {solved}/10 solved", scene.name);
+    }
+}
+
+#[test]
+fn same_seed_same_answers_single_or_multi_threaded() {
+    let scene = Scene::load("scenes/ur10-octahedron.toml").unwrap();
+    let settings = eval::scene_settings(&scene, &Settings { time_budget: None, ..Settings::default() });
+    let mut settings = settings;
+    settings.time_budget = None;
+    let mut solver = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, settings);
+    let goals = eval::random_goals(&mut solver, 12, 3, 100_000);
+    let one = solve_all(&solver, &goals, 1);
+    let two = solve_all(&solver, &goals, 2);
+    let again = solve_all(&solver, &goals, 1);
+    for ((a, b), c) in one.iter().zip(&two).zip(&again) {
+        assert_eq!(a.q, b.q);
+        assert_eq!(a.q, c.q);
+        assert_eq!(a.attempts, b.attempts);
+        assert_eq!(a.status, b.status);
+    }
+    assert_ne!(goal_seed(0, 1), goal_seed(0, 2));
+}
+
+#[test]
+fn warm_start_tracks_a_moving_goal() {
+    let chain = Chain::from_urdf_file("scenes/robots/ur10.urdf", "world", "ee_link").unwrap();
+    let mut solver = Solver::new(chain.clone(), Settings::default());
+    let mut q = vec![0.2, -1.0, 1.2, -0.4, 0.8, 0.1];
+    let start = chain.fk(&q);
+    let mut warm = 0;
+    for k in 1..=40 {
+        let t = k as f64;
+        let goal = Goal::Pose(Isometry3::from_parts(
+            (start.translation.vector + Vector3::new(0.01 * t, 0.005 * t, -0.004 * t)).into(),
+            UnitQuaternion::from_euler_angles(0.02 * t, -0.01 * t, 0.015 * t) * start.rotation,
+        ));
+        let sol = solver.track(&goal, &q);
+        assert_eq!(sol.status, Status::Solved, "step {k}");
+        assert!(sol.position_error < 1e-6 && sol.orientation_error < 1e-6, "step {k}");
+        warm += sol.warm as usize;
+        q = sol.q;
+    }
+    assert!(warm >= 38, "only {warm}/40 steps were answered by polish alone");
+}
+
+#[test]
+fn goals_whose_every_solution_collides_are_reported_as_such() {
+    // planar-2 reaching (1, 1): the elbow is at (0, 1) or (1, 0); a ball on
+    // each elbow leaves no collision-free answer.
+    let chain = Chain::planar(2);
+    let obstacles = [
+        Obstacle::Sphere {
+            center: Point3::new(0.0, 1.0, 0.0),
+            radius: 0.2,
+        },
+        Obstacle::Sphere {
+            center: Point3::new(1.0, 0.0, 0.0),
+            radius: 0.2,
+        },
+    ];
+    let settings = Settings {
+        max_attempts: 10,
+        ..Settings::default()
+    };
+    let mut solver = Solver::with_obstacles(chain, &obstacles, settings);
+    let sol = solver.solve(&Goal::Position(Point3::new(1.0, 1.0, 0.0)));
+    assert_eq!(sol.status, Status::NoCollisionFreeSolution);
+    assert!(sol.failures.collision && !sol.failures.position);
+    assert!(sol.clearance.unwrap().distance < 0.0);
+    assert_eq!(sol.attempts, 10);
+}
+
+#[test]
+fn unreachable_goals_say_by_how_much() {
+    let chain = Chain::from_urdf_file("scenes/robots/ur10.urdf", "world", "ee_link").unwrap();
+    let shoulder = chain.shoulder();
+    let goal = Goal::Position(shoulder + Vector3::new(chain.reach() + 0.5, 0.0, 0.0));
+    let mut solver = Solver::new(chain, Settings::default());
+    let sol = solver.solve(&goal);
+    match sol.status {
+        Status::Unreachable { excess } => assert!((excess - 0.5).abs() < 1e-9),
+        other => panic!("expected unreachable, got {other:?}"),
+    }
+}
+
+#[test]
+fn polish_and_restarts_can_be_switched_off() {
+    let chain = Chain::from_urdf_file("scenes/robots/ur10.urdf", "world", "ee_link").unwrap();
+    let goal = Goal::Pose(chain.fk(&[0.3, -1.1, 1.3, -0.6, 1.0, 0.4]));
+    let mut edm = Solver::new(chain.clone(), Settings::edm_only());
+    let a = edm.solve(&goal);
+    assert!(a.polish.is_none() && a.attempts == 1);
+    let mut full = Solver::new(chain, Settings::default());
+    let b = full.solve(&goal);
+    assert!(b.polish.is_some());
+    if b.status == Status::Solved {
+        assert!(b.position_error <= 1e-6);
+    }
+}
