@@ -1,0 +1,77 @@
+//! Helpers shared by the core-engine integration tests.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+
+use edmik::Chain;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// `../shared/robots` relative to the crate root, when it is there (it is not
+/// on a fresh clone: callers skip with a printed note).
+pub fn robots() -> Option<PathBuf> {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/robots");
+    if p.is_dir() {
+        Some(p)
+    } else {
+        eprintln!("note: {} is absent; skipping this test", p.display());
+        None
+    }
+}
+
+/// A chain from `../shared/robots/<file>`, or `None` (with a note) when the
+/// folder is absent.
+pub fn arm(file: &str, base: &str, tip: &str) -> Option<Chain> {
+    let dir = robots()?;
+    let path = dir.join(file);
+    Some(
+        Chain::from_urdf_file(&path, base, tip)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display())),
+    )
+}
+
+pub fn ur10() -> Option<Chain> {
+    arm("ur10.urdf", "world", "ee_link")
+}
+
+pub fn panda() -> Option<Chain> {
+    arm("panda.urdf", "panda_link0", "panda_link8")
+}
+
+pub fn iiwa14() -> Option<Chain> {
+    arm("iiwa14.urdf", "base_link", "tool0")
+}
+
+pub fn rng(seed: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed)
+}
+
+/// Random symmetric limits `±w`, `w` in [0.2, π) (the seed's protocol), on
+/// every limitable joint.
+pub fn random_symmetric_limits(chain: &mut Chain, rng: &mut impl Rng) {
+    let w: Vec<f64> = (0..chain.limitable_joints())
+        .map(|_| rng.random_range(0.2..std::f64::consts::PI))
+        .collect();
+    chain.set_symmetric_limits(&w);
+}
+
+/// Random asymmetric limits `[lo, hi]` with `lo < hi`, width in
+/// [0.3, 2π − 0.3), not necessarily containing 0, on every joint.
+pub fn random_asymmetric_limits(chain: &mut Chain, rng: &mut impl Rng) {
+    use std::f64::consts::{PI, TAU};
+    for j in &mut chain.joints {
+        let width = rng.random_range(0.3..TAU - 0.3);
+        let mid = rng.random_range(-PI..PI);
+        j.limits = Some(edmik::Limits {
+            lower: mid - 0.5 * width,
+            upper: mid + 0.5 * width,
+        });
+    }
+}
+
+/// Wraps an angle into (−π, π].
+pub fn wrap(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    let r = a.rem_euclid(TAU);
+    if r > PI { r - TAU } else { r }
+}
