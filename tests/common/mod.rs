@@ -75,3 +75,32 @@ pub fn wrap(a: f64) -> f64 {
     let r = a.rem_euclid(TAU);
     if r > PI { r - TAU } else { r }
 }
+
+/// Gives every moving body of `chain` a capsule collider of `radius` along
+/// its segment (body origin to the next joint origin, or to the tip), on the
+/// first link of that body. Built-in chains have no collision geometry, and
+/// obstacle bounds are sampled along colliders.
+pub fn add_link_capsules(chain: &mut Chain, radius: f64) {
+    let n = chain.dof();
+    for body in 1..=n {
+        let end = if body < n {
+            chain.joints[body].origin.translation.vector
+        } else {
+            chain.tip.translation.vector
+        };
+        let Some(link) = chain.links.iter_mut().find(|l| l.body == body) else {
+            continue;
+        };
+        let inv = link.offset.inverse();
+        let a = inv * edmik::nalgebra::Point3::origin();
+        let b = inv * edmik::nalgebra::Point3::from(end);
+        link.colliders.push(edmik::Collider {
+            origin: edmik::nalgebra::Isometry3::identity(),
+            shape: edmik::Shape::Segment {
+                a: a.coords.into(),
+                b: b.coords.into(),
+                radius,
+            },
+        });
+    }
+}
