@@ -1,0 +1,252 @@
+//! The pipeline on known goals: goals from FK of random configurations are
+//! reached (checked independently by FK), and a goal beyond reach is a
+//! status, not an error.
+
+mod common;
+
+use edmik::nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
+use edmik::riemannian::Anchors;
+use edmik::{Chain, ChainKind, Goal, Settings, Solver, Status};
+
+/// The goal a configuration reaches, of the kind the chain's model takes.
+fn goal_of(chain: &Chain, q: &[f64]) -> Goal {
+    let tip = chain.fk(q);
+    match chain.kind {
+        ChainKind::Spherical => Goal::Aim {
+            position: Point3::from(tip.translation.vector),
+            direction: Unit::new_normalize(tip.rotation * Vector3::z()),
+        },
+        _ => Goal::Pose(tip),
+    }
+}
+
+/// Independent check of an answer: FK of `q` against the goal, limits.
+fn verify(chain: &Chain, goal: &Goal, q: &[f64]) -> Result<(), String> {
+    let tip = chain.fk(q);
+    let pe = (tip.translation.vector - goal.position().coords).norm();
+    let oe = match goal {
+        Goal::Pose(g) => {
+            // Rotation angle from the rotation matrix difference.
+            let r = g.rotation.to_rotation_matrix().inverse() * tip.rotation.to_rotation_matrix();
+            let c = ((r.matrix().trace() - 1.0) / 2.0).clamp(-1.0, 1.0);
+            c.acos()
+        }
+        Goal::Aim { direction, .. } => {
+            let z = tip.rotation * Vector3::z();
+            z.dot(direction).clamp(-1.0, 1.0).acos()
+        }
+        Goal::Position(_) => 0.0,
+    };
+    if pe >= 0.01 || oe >= 0.01 {
+        return Err(format!("FK error {pe:.3e} m, {oe:.3e} rad"));
+    }
+    if !chain.within_limits(q, 1e-9) {
+        return Err(format!("outside limits: {q:?}"));
+    }
+    Ok(())
+}
+
+/// Solves `trials` goals from FK of random configurations; returns the
+/// number solved. Every `Solved` answer is verified by FK here.
+fn run(chain: &Chain, settings: Settings, trials: usize, seed: u64) -> usize {
+    let mut rng = common::rng(seed);
+    let mut solver = Solver::new(chain.clone(), settings);
+    let mut solved = 0;
+    let t0 = std::time::Instant::now();
+    for t in 0..trials {
+        let q = chain.random_config(&mut rng);
+        let goal = goal_of(chain, &q);
+        let sol = solver.solve(&goal);
+        assert_eq!(sol.q.len(), chain.dof());
+        assert!(sol.attempts >= 1);
+        match sol.status {
+            Status::Solved => {
+                if let Err(e) = verify(chain, &goal, &sol.q) {
+                    panic!(
+                        "{} trial {t}: status Solved but {e} (q* = {q:?})",
+                        chain.name
+                    );
+                }
+                assert!(sol.position_error < 0.01 && sol.orientation_error < 0.01);
+                solved += 1;
+            }
+            Status::NotConverged => {
+                assert!(
+                    !sol.failures.none(),
+                    "{}: not converged but no failure",
+                    chain.name
+                );
+                eprintln!(
+                    "{} trial {t}: not converged after {} attempts, {} iterations (pos {:.2e} m, rot {:.2e} rad, cost {:.2e}, recovery residual {:.2e} m, failures {:?})",
+                    chain.name,
+                    sol.attempts,
+                    sol.iterations,
+                    sol.position_error,
+                    sol.orientation_error,
+                    sol.cost,
+                    sol.recovery_residual,
+                    sol.failures
+                );
+            }
+            Status::Unreachable { excess } => {
+                panic!(
+                    "{} trial {t}: a goal FK reaches is `unreachable` by {excess} m",
+                    chain.name
+                )
+            }
+        }
+    }
+    eprintln!(
+        "{}: {solved}/{trials} solved in {:.2?}",
+        chain.name,
+        t0.elapsed()
+    );
+    solved
+}
+
+#[test]
+fn planar10_fixed_anchors() {
+    let mut chain = Chain::planar(10);
+    let mut rng = common::rng(61);
+    common::random_symmetric_limits(&mut chain, &mut rng);
+    let trials = 100;
+    let solved = run(&chain, Settings::default(), trials, 1);
+    assert_eq!(solved, trials, "planar-10 (fixed anchors)");
+}
+
+#[test]
+fn planar10_free_anchors() {
+    let mut chain = Chain::planar(10);
+    let mut rng = common::rng(61);
+    common::random_symmetric_limits(&mut chain, &mut rng);
+    let settings = Settings {
+        anchors: Anchors::Free,
+        ..Settings::default()
+    };
+    let trials = 100;
+    let solved = run(&chain, settings, trials, 1);
+    assert_eq!(solved, trials, "planar-10 (free anchors)");
+}
+
+#[test]
+fn planar10_unlimited() {
+    let chain = Chain::planar(10);
+    let trials = 100;
+    assert_eq!(run(&chain, Settings::default(), trials, 2), trials);
+}
+
+#[test]
+fn spherical10() {
+    let mut chain = Chain::spherical(10);
+    let mut rng = common::rng(67);
+    common::random_symmetric_limits(&mut chain, &mut rng);
+    let trials = 100;
+    assert_eq!(
+        run(&chain, Settings::default(), trials, 3),
+        trials,
+        "spherical-10"
+    );
+}
+
+#[test]
+fn iiwa14_single_attempt() {
+    let Some(chain) = common::iiwa14() else {
+        return;
+    };
+    let trials = 100;
+    let solved = run(&chain, Settings::default(), trials, 4);
+    // One attempt from zero (the paper's protocol) stops in a local minimum
+    // with a small nonzero cost on a few goals (3/100 at this seed: cost
+    // 3e-6 … 1.5e-5, orientation error 0.02–0.04 rad, gradient stop after
+    // 20–40 iterations): allow up to 10 %.
+    assert!(solved * 10 >= trials * 9, "iiwa14: {solved}/{trials}");
+}
+
+#[test]
+fn iiwa14_with_restarts() {
+    // The same goals with restarts: all of them.
+    let Some(chain) = common::iiwa14() else { return };
+    let settings = Settings {
+        max_attempts: 20,
+        ..Settings::default()
+    };
+    let trials = 100;
+    assert_eq!(run(&chain, settings, trials, 4), trials, "iiwa14");
+}
+
+#[test]
+fn ur10_with_restarts() {
+    let Some(chain) = common::ur10() else { return };
+    let settings = Settings {
+        max_attempts: 20,
+        ..Settings::default()
+    };
+    let trials = 40;
+    assert_eq!(run(&chain, settings, trials, 5), trials, "ur10");
+}
+
+#[test]
+fn panda_with_restarts() {
+    let Some(chain) = common::panda() else { return };
+    let settings = Settings {
+        max_attempts: 20,
+        ..Settings::default()
+    };
+    let trials = 40;
+    assert_eq!(run(&chain, settings, trials, 6), trials, "panda");
+}
+
+// ---------------------------------------------------------------------------
+// 8. Statuses
+
+#[test]
+fn goal_beyond_reach_is_unreachable_not_an_error() {
+    let mut chains = vec![Chain::planar(10), Chain::spherical(5)];
+    chains.extend([common::ur10(), common::panda()].into_iter().flatten());
+    for chain in chains {
+        let mut solver = Solver::new(chain.clone(), Settings::default());
+        let far =
+            chain.shoulder() + Vector3::new(1.0, 1.0, 0.0).normalize() * (chain.reach() + 0.5);
+        let goals = [
+            Goal::Position(far),
+            Goal::Pose(Isometry3::from_parts(
+                Translation3::from(far.coords),
+                UnitQuaternion::identity(),
+            )),
+        ];
+        for goal in goals {
+            let sol = solver.solve(&goal);
+            match sol.status {
+                Status::Unreachable { excess } => {
+                    assert!(excess > 0.0, "{}: excess {excess}", chain.name);
+                    // The goal is at least 0.5 m beyond the stated reach.
+                    assert!(excess >= 0.5 - 1e-9, "{}: excess {excess}", chain.name);
+                }
+                other => panic!("{}: {goal:?} gave {other:?}", chain.name),
+            }
+            assert_eq!(sol.status.as_str(), "unreachable");
+            assert_eq!(sol.q.len(), chain.dof());
+        }
+    }
+}
+
+#[test]
+fn reachable_goals_are_not_called_unreachable() {
+    // Fully stretched: the tip at the chain's reach (planar-10 at zero).
+    let chain = Chain::planar(10);
+    let mut solver = Solver::new(chain.clone(), Settings::default());
+    let goal = Goal::Pose(chain.fk(&[0.0; 10]));
+    let sol = solver.solve(&goal);
+    assert!(
+        !matches!(sol.status, Status::Unreachable { .. }),
+        "{:?}",
+        sol.status
+    );
+}
+
+#[test]
+fn solution_statuses_print() {
+    assert_eq!(Status::Solved.as_str(), "solved");
+    assert_eq!(Status::NotConverged.as_str(), "not_converged");
+    assert_eq!(Status::Unreachable { excess: 1.0 }.as_str(), "unreachable");
+}
