@@ -165,7 +165,9 @@ fn iiwa14_single_attempt() {
 #[test]
 fn iiwa14_with_restarts() {
     // The same goals with restarts: all of them.
-    let Some(chain) = common::iiwa14() else { return };
+    let Some(chain) = common::iiwa14() else {
+        return;
+    };
     let settings = Settings {
         max_attempts: 20,
         ..Settings::default()
