@@ -38,8 +38,12 @@ pub struct Settings {
     /// points); without it they are only checked afterwards.
     pub obstacle_model: bool,
     /// Radius (metres) of the balls that cover boxes and capsules in the
-    /// distance model.
+    /// distance model, at the least.
     pub cover_radius: f64,
+    /// Most balls covering one obstacle: a large box gets larger balls (the
+    /// distance model is then more cautious near it; parry and polish stay
+    /// exact).
+    pub max_cover_balls: usize,
     /// Polish the recovered angles with the QP.
     pub polish: bool,
     /// With polish on, the Riemannian solve hands over once its cost (model
@@ -76,6 +80,7 @@ impl Default for Settings {
             graph: GraphSettings::default(),
             obstacle_model: true,
             cover_radius: 0.1,
+            max_cover_balls: 24,
             polish: true,
             polish_handoff: 1e-6,
             polish_settings: PolishSettings::default(),
@@ -306,7 +311,7 @@ impl Solver {
         let spheres = if settings.obstacle_model {
             obstacles
                 .iter()
-                .flat_map(|o| o.covering_spheres(settings.cover_radius))
+                .flat_map(|o| cover(o, settings.cover_radius, settings.max_cover_balls))
                 .map(|(center, radius)| Sphere { center, radius })
                 .collect()
         } else {
@@ -572,6 +577,19 @@ impl Solver {
             residual,
             polish,
         }
+    }
+}
+
+/// Balls covering `obstacle`: of radius `radius` or, where that would take
+/// more than `most` balls, larger.
+fn cover(obstacle: &Obstacle, radius: f64, most: usize) -> Vec<(nalgebra::Point3<f64>, f64)> {
+    let mut r = radius;
+    loop {
+        let balls = obstacle.covering_spheres(r);
+        if balls.len() <= most.max(1) || r > 1e3 {
+            return balls;
+        }
+        r *= 1.25;
     }
 }
 

@@ -586,10 +586,6 @@ impl Chain {
     }
 }
 
-/// Full rotation angle between two orientations, in radians (0 … π).
-pub fn rotation_error(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>) -> f64 {
-    a.angle_to(b)
-}
 
 impl Collider {
     /// A capsule `(a, b, radius)` in the link frame that contains the shape.

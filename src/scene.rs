@@ -134,11 +134,15 @@ impl Goal {
     pub fn errors(&self, tip: &Isometry3<f64>) -> (f64, f64) {
         let pos = (tip.translation.vector - self.position().coords).norm();
         let rot = match self {
-            Goal::Pose(p) => tip.rotation.angle_to(&p.rotation),
+            Goal::Pose(p) => {
+                // atan2 keeps full precision near zero, where acos does not.
+                let d = tip.rotation.inverse() * p.rotation;
+                2.0 * d.imag().norm().atan2(d.w.abs())
+            }
             Goal::Position(_) => 0.0,
             Goal::Aim { direction, .. } => {
                 let z = tip.rotation * Vector3::z();
-                z.angle(direction)
+                z.cross(direction).norm().atan2(z.dot(direction))
             }
         };
         (pos, rot)
