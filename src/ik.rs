@@ -440,7 +440,7 @@ impl Solver {
             self.q.copy_from_slice(start);
             let polish = self.polish(&model, goal);
             let a = self.verify(&model, goal, None, 0.0, Some(polish));
-            warm_win = a.failures.none();
+            warm_win = a.failures.none() && polish.converged;
             best = Some((a, self.q.clone()));
         }
         while !warm_win && attempts < self.settings.max_attempts.max(1) {

@@ -104,13 +104,13 @@ struct SolveArgs {
     #[arg(long)]
     builtin: Option<String>,
     /// Goal position x,y,z (metres, base frame).
-    #[arg(long, value_delimiter = ',', num_args = 3, allow_negative_numbers = true)]
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     position: Option<Vec<f64>>,
     /// Goal orientation as a quaternion x,y,z,w.
-    #[arg(long, value_delimiter = ',', num_args = 4, allow_negative_numbers = true, conflicts_with = "rpy")]
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true, conflicts_with = "rpy")]
     quaternion: Option<Vec<f64>>,
     /// Goal orientation as roll,pitch,yaw (fixed axes, radians).
-    #[arg(long, value_delimiter = ',', num_args = 3, allow_negative_numbers = true)]
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     rpy: Option<Vec<f64>>,
     /// Solve a scene's goals in sequence, each warm-started from the answer
     /// before (polish first, the full pipeline only if that fails).
@@ -219,6 +219,15 @@ fn goal_from_args(chain: &Chain, a: &SolveArgs) -> edmik::Result<Goal> {
     let Some(p) = &a.position else {
         return Err(edmik::Error::Invalid("a goal needs --position x,y,z".into()));
     };
+    let count = |name: &str, v: &Option<Vec<f64>>, n: usize| match v {
+        Some(v) if v.len() != n || v.iter().any(|x| !x.is_finite()) => Err(edmik::Error::Invalid(format!(
+            "--{name} takes {n} finite comma-separated numbers, got {v:?}"
+        ))),
+        _ => Ok(()),
+    };
+    count("position", &a.position, 3)?;
+    count("quaternion", &a.quaternion, 4)?;
+    count("rpy", &a.rpy, 3)?;
     let position = Point3::new(p[0], p[1], p[2]);
     let rotation = match (&a.quaternion, &a.rpy) {
         (Some(q), _) => {

@@ -112,11 +112,12 @@ fn warm_start_tracks_a_moving_goal() {
     let mut q = vec![0.2, -1.0, 1.2, -0.4, 0.8, 0.1];
     let start = chain.fk(&q);
     let mut warm = 0;
+    // A circle of radius 0.1 m, 1 cm a step, the tool tilting back and forth.
     for k in 1..=40 {
-        let t = k as f64;
+        let t = k as f64 * 0.1;
         let goal = Goal::Pose(Isometry3::from_parts(
-            (start.translation.vector + Vector3::new(0.01 * t, 0.005 * t, -0.004 * t)).into(),
-            UnitQuaternion::from_euler_angles(0.02 * t, -0.01 * t, 0.015 * t) * start.rotation,
+            (start.translation.vector + Vector3::new(0.1 * (t.cos() - 1.0), 0.1 * t.sin(), 0.0)).into(),
+            UnitQuaternion::from_euler_angles(0.3 * t.sin(), 0.0, 0.2 * t.sin()) * start.rotation,
         ));
         let sol = solver.track(&goal, &q);
         assert_eq!(sol.status, Status::Solved, "step {k}");

@@ -70,7 +70,7 @@ fn run(chain: &Chain, settings: Settings, trials: usize, seed: u64) -> usize {
                 assert!(sol.position_error < 0.01 && sol.orientation_error < 0.01);
                 solved += 1;
             }
-            Status::NotConverged => {
+            Status::NotConverged | Status::NoCollisionFreeSolution => {
                 assert!(
                     !sol.failures.none(),
                     "{}: not converged but no failure",

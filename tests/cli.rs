@@ -1,0 +1,142 @@
+//! The `edmik` binary: its JSON fields are a contract, bad input is a clear
+//! error with a non-zero exit status, and a bad scene does not stop a batch.
+
+use std::process::Command;
+
+fn edmik(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_edmik"))
+        .args(args)
+        .output()
+        .expect("run edmik");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn json(text: &str) -> serde_json::Value {
+    serde_json::from_str(text).unwrap_or_else(|e| panic!("not JSON ({e}): {text}"))
+}
+
+#[test]
+fn table_json_has_the_documented_fields() {
+    let (code, out, err) = edmik(&["table", "--trials", "5", "--rows", "planar-10,ur10", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v = json(&out);
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 4);
+    for r in rows {
+        for f in ["robot", "limits", "trials", "success_rate", "mean_ms", "median_ms", "p95_ms"] {
+            assert!(!r[f].is_null(), "missing {f} in {r}");
+        }
+        assert!(r["paper_success_rate"].is_number() && r["paper_mean_ms"].is_number());
+        let s = r["success_rate"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&s));
+        assert_eq!(r["trials"], 5);
+    }
+    assert_eq!(rows[1]["limits"], true);
+}
+
+#[test]
+fn batch_json_has_the_documented_fields_and_a_bad_scene_does_not_stop_it() {
+    let dir = std::env::temp_dir().join(format!("edmik-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "[robot]\nbuiltin = \"planar-10\"\ncolour = 3\n").unwrap();
+    let (code, out, err) = edmik(&[
+        "batch",
+        bad.to_str().unwrap(),
+        "scenes/planar-10-spheres.toml",
+        "--json",
+    ]);
+    assert_eq!(code, 2, "a bad scene makes the exit status non-zero");
+    assert!(err.contains("bad.toml") && err.contains("colour"), "{err}");
+    let v = json(&out);
+    let scenes = v["scenes"].as_array().unwrap();
+    assert_eq!(scenes.len(), 1, "the good scene still ran");
+    let s = &scenes[0];
+    for f in [
+        "scene",
+        "robot",
+        "goals",
+        "success_rate",
+        "collision_free_rate",
+        "mean_ms",
+        "median_ms",
+        "p95_ms",
+    ] {
+        assert!(!s[f].is_null(), "missing {f}");
+    }
+    for stage in ["edm_only", "edm_polish", "default"] {
+        assert!(s["ablation"][stage]["success_rate"].is_number(), "ablation {stage}");
+    }
+    assert_eq!(v["errors"].as_array().unwrap().len(), 1);
+}
+
+#[test]
+fn solve_reports_unreachable_goals_and_exits_non_zero() {
+    let (code, out, _) = edmik(&["solve", "scenes/ur10-unreachable.toml", "--json"]);
+    assert_eq!(code, 1);
+    let v = json(&out);
+    let goals = v["scenes"][0]["goals"].as_array().unwrap();
+    let unreachable: Vec<_> = goals.iter().filter(|g| g["status"] == "unreachable").collect();
+    assert_eq!(unreachable.len(), 1);
+    assert!(unreachable[0]["unreachable_by"].as_f64().unwrap() > 0.0);
+    assert!(goals.iter().any(|g| g["status"] == "solved"));
+}
+
+#[test]
+fn solve_from_the_command_line() {
+    let (code, out, err) = edmik(&[
+        "solve",
+        "--urdf",
+        "scenes/robots/ur10.urdf",
+        "--base",
+        "world",
+        "--tip",
+        "ee_link",
+        "--position",
+        "0.5,-0.3,0.6",
+        "--rpy",
+        "3.14159,0,0",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{out}{err}");
+    let g = &json(&out)["goals"][0];
+    assert_eq!(g["status"], "solved");
+    assert_eq!(g["q"].as_array().unwrap().len(), 6);
+    assert!(g["position_error"].as_f64().unwrap() < 1e-6);
+}
+
+#[test]
+fn bad_input_names_the_file_and_what_is_wrong() {
+    let (code, _, err) = edmik(&[
+        "solve", "--urdf", "no/such.urdf", "--base", "a", "--tip", "b", "--position", "1,0,0",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("no/such.urdf"), "{err}");
+    let (code, _, err) = edmik(&[
+        "solve", "--urdf", "scenes/robots/ur10.urdf", "--base", "world", "--tip", "hand", "--position", "1,0,0",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("hand") && err.contains("ur10.urdf"), "{err}");
+    let shared = std::path::Path::new("../shared/robots/panda.urdf");
+    if !shared.exists() {
+        eprintln!("note: ../shared/robots absent; prismatic-joint check skipped");
+        return;
+    }
+    let (code, _, err) = edmik(&[
+        "solve",
+        "--urdf",
+        "../shared/robots/panda.urdf",
+        "--base",
+        "panda_link0",
+        "--tip",
+        "panda_leftfinger",
+        "--position",
+        "0.5,0,0.5",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("panda_finger_joint1") && err.contains("prismatic"), "{err}");
+}
