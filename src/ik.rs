@@ -562,11 +562,13 @@ impl Solver {
         chain.body_frames(&self.q, &mut self.frames);
         let (pe, oe) = goal.errors(&chain.tip_pose(&self.frames));
         let clearance = model.collision.as_ref().and_then(|c| c.clearance(chain, &self.frames));
+        // NaN fails every check.
+        let above = |x: f64, tol: f64| x.is_nan() || x > tol;
         let failures = Failures {
-            position: !(pe <= self.settings.position_tolerance),
-            orientation: !(oe <= self.settings.orientation_tolerance),
+            position: above(pe, self.settings.position_tolerance),
+            orientation: above(oe, self.settings.orientation_tolerance),
             limits: !chain.within_limits(&self.q, self.settings.limit_tolerance),
-            collision: clearance.is_some_and(|c| !(c.distance >= self.settings.margin)),
+            collision: clearance.is_some_and(|c| c.distance.is_nan() || c.distance < self.settings.margin),
         };
         Attempt {
             failures,

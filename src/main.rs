@@ -232,7 +232,7 @@ fn goal_from_args(chain: &Chain, a: &SolveArgs) -> edmik::Result<Goal> {
     let rotation = match (&a.quaternion, &a.rpy) {
         (Some(q), _) => {
             let quat = edmik::nalgebra::Quaternion::new(q[3], q[0], q[1], q[2]);
-            if !(quat.norm() > 1e-12) {
+            if quat.norm().is_nan() || quat.norm() <= 1e-12 {
                 return Err(edmik::Error::Invalid("--quaternion must not be zero".into()));
             }
             Some(UnitQuaternion::from_quaternion(quat))

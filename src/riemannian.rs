@@ -118,6 +118,8 @@ pub struct Workspace {
     h_delta: Vec<f64>,
     trial: Vec<f64>,
     mask: Vec<f64>,
+    /// Bounds active at the current point (the Hessian only needs these).
+    active: Vec<u32>,
 }
 
 impl Workspace {
@@ -250,9 +252,40 @@ impl Cost<'_> {
 
     /// Euclidean Hessian of the cost at `x` applied to `xi`, into `out`.
     pub fn hess_vec(&self, x: &[f64], xi: &[f64], out: &mut [f64]) {
+        let mut active = Vec::new();
+        self.active_bounds(x, &mut active);
+        self.hess_vec_active(x, xi, out, &active);
+    }
+
+    /// The indices of the bounds active at `x` (violated: the only ones with
+    /// a Hessian), into `out`.
+    pub fn active_bounds(&self, x: &[f64], out: &mut Vec<u32>) {
+        out.clear();
+        let k = self.graph.dim;
+        for (i, b) in self.graph.bounds.iter().enumerate() {
+            let mut d2 = 0.0;
+            for c in 0..k {
+                let (mut pu, mut pv) = (0.0, 0.0);
+                for (j, w) in b.u.terms() {
+                    pu += w * x[j * k + c];
+                }
+                for (j, w) in b.v.terms() {
+                    pv += w * x[j * k + c];
+                }
+                d2 += (pu - pv) * (pu - pv);
+            }
+            if b.d2 - d2 > 0.0 {
+                out.push(i as u32);
+            }
+        }
+    }
+
+    /// [`Cost::hess_vec`] with the active bounds at `x` given
+    /// ([`Cost::active_bounds`]).
+    pub fn hess_vec_active(&self, x: &[f64], xi: &[f64], out: &mut [f64], active: &[u32]) {
         match self.graph.dim {
-            2 => self.hess_k::<2>(x, xi, out),
-            _ => self.hess_k::<3>(x, xi, out),
+            2 => self.hess_k::<2>(x, xi, out, active),
+            _ => self.hess_k::<3>(x, xi, out, active),
         }
     }
 
@@ -309,7 +342,7 @@ impl Cost<'_> {
         f
     }
 
-    fn hess_k<const K: usize>(&self, x: &[f64], xi: &[f64], out: &mut [f64]) {
+    fn hess_k<const K: usize>(&self, x: &[f64], xi: &[f64], out: &mut [f64], active: &[u32]) {
         out.fill(0.0);
         for e in self.graph.edges.iter().chain(self.extra) {
             let (u, v) = (e.u as usize, e.v as usize);
@@ -323,7 +356,8 @@ impl Cost<'_> {
                 out[v * K + c] -= h;
             }
         }
-        for b in &self.graph.bounds {
+        for &i in active {
+            let b = &self.graph.bounds[i as usize];
             let pu = combo_at::<K>(x, &b.u);
             let pv = combo_at::<K>(x, &b.v);
             let mut d = [0.0; K];
@@ -526,6 +560,7 @@ pub fn solve(
 
     let mut radius = settings.initial_radius;
     let mut f = cost.eval(x, Some(&mut ws.g));
+    cost.active_bounds(x, &mut ws.active);
     project(x, &mut ws.g, &ws.mask);
     let mut gnorm = vdot(&ws.g, &ws.g).sqrt();
     let mut iterations = 0;
@@ -557,7 +592,7 @@ pub fn solve(
         let (mut e_pe, mut e_pd, mut d_pd) = (0.0, 0.0, r_r);
         for _ in 0..settings.max_inner {
             inner_total += 1;
-            cost.hess_vec(x, &ws.delta, &mut ws.h_delta);
+            cost.hess_vec_active(x, &ws.delta, &mut ws.h_delta, &ws.active);
             project(x, &mut ws.h_delta, &ws.mask);
             let d_hd = vdot(&ws.delta, &ws.h_delta);
             let alpha = r_r / d_hd;
@@ -609,6 +644,7 @@ pub fn solve(
         if rho > 0.1 {
             x.copy_from_slice(&ws.trial);
             f = cost.eval(x, Some(&mut ws.g));
+            cost.active_bounds(x, &mut ws.active);
             project(x, &mut ws.g, &ws.mask);
             gnorm = vdot(&ws.g, &ws.g).sqrt();
         }

@@ -391,7 +391,7 @@ impl Chain {
 
     /// A built-in chain by name: `planar-N` or `spherical-N`.
     pub fn builtin_by_name(name: &str) -> Result<Chain> {
-        let parse = |s: &str| s.parse::<usize>().ok().filter(|&n| n >= 2 && n <= 10_000);
+        let parse = |s: &str| s.parse::<usize>().ok().filter(|n| (2..=10_000).contains(n));
         if let Some(n) = name.strip_prefix("planar-").and_then(parse) {
             return Ok(Chain::planar(n));
         }
