@@ -80,6 +80,12 @@ pub struct Row {
     pub extra: bool,
     /// Mean trust-region iterations per solve.
     pub mean_iterations: f64,
+    /// Mean attempts per solve.
+    pub mean_attempts: f64,
+    /// Largest position error among successes, metres.
+    pub max_position_error: f64,
+    /// Largest orientation error among successes, radians.
+    pub max_orientation_error: f64,
 }
 
 /// What a table row runs.
@@ -116,20 +122,17 @@ pub fn paper_figures(robot: &str, limits: bool) -> Option<(f64, f64)> {
 }
 
 /// Runs one row of the table: `trials` goals from forward kinematics of random
-/// configurations within limits, each solved once from the zero
-/// configuration. Only the solve is timed (the graph of a row with random
-/// limits is rebuilt for every trial, before its clock starts).
+/// configurations within limits, each solved from the zero configuration
+/// with `settings` (the paper's protocol: `max_attempts = 1`). Only the solve
+/// is timed (the graph of a row with random limits is rebuilt for every trial,
+/// before its clock starts).
 pub fn run_row(spec: &RowSpec, trials: usize, seed: u64, settings: &Settings) -> Row {
-    // The protocol: one attempt.
-    let settings = &Settings {
-        max_attempts: 1,
-        ..settings.clone()
-    };
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut chain = spec.chain.clone();
     let mut solver = Solver::new(chain.clone(), settings.clone());
     let mut times = Vec::with_capacity(trials);
-    let (mut solved, mut iterations) = (0, 0);
+    let (mut solved, mut iterations, mut attempts) = (0, 0, 0);
+    let (mut max_pe, mut max_oe) = (0.0f64, 0.0f64);
     for _ in 0..trials {
         if spec.random_limits {
             let w: Vec<f64> = (0..chain.limitable_joints())
@@ -144,8 +147,11 @@ pub fn run_row(spec: &RowSpec, trials: usize, seed: u64, settings: &Settings) ->
         let sol = solver.solve(&goal);
         times.push(sol.time);
         iterations += sol.iterations;
+        attempts += sol.attempts;
         if sol.status == Status::Solved {
             solved += 1;
+            max_pe = max_pe.max(sol.position_error);
+            max_oe = max_oe.max(sol.orientation_error);
         }
     }
     let t = Timing::of(&times);
@@ -161,7 +167,47 @@ pub fn run_row(spec: &RowSpec, trials: usize, seed: u64, settings: &Settings) ->
         paper_mean_ms: spec.paper.map(|p| p.1),
         extra: spec.extra,
         mean_iterations: iterations as f64 / trials.max(1) as f64,
+        mean_attempts: attempts as f64 / trials.max(1) as f64,
+        max_position_error: max_pe,
+        max_orientation_error: max_oe,
     }
+}
+
+/// The free-space suite: the real URDFs of `robots_dir` (UR10, UR5, UR3,
+/// Panda, KUKA iiwa 14 and 7, Kinova Jaco2, ABB IRB 140, KUKA KR 16, KR 120,
+/// KR 210, PUMA 560) with their own limits; a note for each one not found.
+pub fn free_space_rows(robots_dir: &Path) -> crate::Result<(Vec<RowSpec>, Vec<String>)> {
+    const ROBOTS: [(&str, &str, &str, &str); 12] = [
+        ("ur10", "ur10.urdf", "world", "ee_link"),
+        ("ur5", "ur5.urdf", "world", "ee_link"),
+        ("ur3", "ur3.urdf", "world", "ee_link"),
+        ("panda", "panda.urdf", "panda_link0", "panda_link8"),
+        ("iiwa14", "iiwa14.urdf", "base_link", "tool0"),
+        ("iiwa7", "iiwa7.urdf", "lbr_iiwa_link_0", "lbr_iiwa_link_7"),
+        ("jaco2", "kinova_jaco2.urdf", "base", "j2s6s200_end_effector"),
+        ("irb140", "abb_irb140.urdf", "base_link", "tool0"),
+        ("kr16", "kuka_kr16_2.urdf", "base_link", "tool0"),
+        ("kr120", "kuka_kr120r2500pro.urdf", "base_link", "tool0"),
+        ("kr210", "kuka_kr210l150.urdf", "base_link", "tool0"),
+        ("puma560", "puma560.urdf", "link1", "link7"),
+    ];
+    let mut rows = Vec::new();
+    let mut notes = Vec::new();
+    for (name, file, base, tip) in ROBOTS {
+        let path = robots_dir.join(file);
+        if !path.exists() {
+            notes.push(format!("row {name} skipped: {} not found", path.display()));
+            continue;
+        }
+        rows.push(RowSpec {
+            robot: name.to_string(),
+            chain: Chain::from_urdf_file(&path, base, tip)?,
+            random_limits: false,
+            paper: None,
+            extra: true,
+        });
+    }
+    Ok((rows, notes))
 }
 
 /// The rows of the table: the paper's ten, then the extra rows whose URDFs

@@ -41,14 +41,26 @@ struct TableArgs {
     /// UR10 URDF for the paper rows.
     #[arg(long, default_value = "scenes/robots/ur10.urdf")]
     ur10: PathBuf,
-    /// Folder of real URDFs for the extra rows (Panda, KUKA iiwa 14).
+    /// Folder of real URDFs for the extra rows (Panda, KUKA iiwa 14) and the
+    /// free-space suite.
     #[arg(long, default_value = "../shared/robots")]
     robots: PathBuf,
+    /// `paper`: the paper's protocol (one attempt from the zero
+    /// configuration). `free-space`: twelve real arms from `--robots` with
+    /// the default pipeline (polish and restarts).
+    #[arg(long, default_value = "paper")]
+    suite: Suite,
     #[command(flatten)]
     pipeline: PipelineArgs,
     /// Print JSON.
     #[arg(long)]
     json: bool,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Suite {
+    Paper,
+    FreeSpace,
 }
 
 #[derive(clap::Args)]
@@ -168,20 +180,31 @@ fn pct(x: f64) -> String {
 }
 
 fn table(a: TableArgs) -> edmik::Result<ExitCode> {
-    let robots = Some(a.robots.as_path()).filter(|p| p.is_dir());
-    let (mut specs, notes) = eval::table_rows(&a.ur10, robots.or(Some(a.robots.as_path())))?;
+    let mut settings = a.pipeline.settings();
+    let (mut specs, notes) = match a.suite {
+        Suite::Paper => {
+            // The protocol: one attempt.
+            settings.max_attempts = 1;
+            eval::table_rows(&a.ur10, Some(a.robots.as_path()))?
+        }
+        Suite::FreeSpace => {
+            if a.pipeline.attempts.is_none() {
+                settings.max_attempts = 20;
+            }
+            eval::free_space_rows(&a.robots)?
+        }
+    };
     if !a.rows.is_empty() {
         specs.retain(|s| a.rows.iter().any(|r| r == &s.robot));
     }
     for n in &notes {
         eprintln!("note: {n}");
     }
-    let settings = a.pipeline.settings();
     let mut rows: Vec<Row> = Vec::new();
     if !a.json {
         println!(
-            "{:<16} {:>7} {:>9} {:>9} {:>9} {:>9} {:>8} {:>9}",
-            "robot", "trials", "success%", "mean ms", "median", "p95", "paper%", "paper ms"
+            "{:<16} {:>7} {:>9} {:>9} {:>9} {:>9} {:>8} {:>9} {:>8} {:>10}",
+            "robot", "trials", "success%", "mean ms", "median", "p95", "paper%", "paper ms", "attempts", "max err m"
         );
     }
     for (i, spec) in specs.iter().enumerate() {
@@ -194,7 +217,7 @@ fn table(a: TableArgs) -> edmik::Result<ExitCode> {
                 if row.extra { " (extra)" } else { "" }
             );
             println!(
-                "{:<16} {:>7} {:>9} {:>9.3} {:>9.3} {:>9.3} {:>8} {:>9}",
+                "{:<16} {:>7} {:>9} {:>9.3} {:>9.3} {:>9.3} {:>8} {:>9} {:>8.2} {:>10.1e}",
                 name,
                 row.trials,
                 pct(row.success_rate),
@@ -203,6 +226,8 @@ fn table(a: TableArgs) -> edmik::Result<ExitCode> {
                 row.p95_ms,
                 row.paper_success_rate.map_or("-".into(), pct),
                 row.paper_mean_ms.map_or("-".into(), |m| format!("{m:.1}")),
+                row.mean_attempts,
+                row.max_position_error,
             );
         }
         rows.push(row);
