@@ -4,7 +4,7 @@
 //! The cost of a point set `P` (N × K) is
 //!
 //! ```text
-//! f(P) = ½ Σ_Ω (‖p_u − p_v‖² − d̃_uv)²  +  ½ Σ_Ψ max(0, l_uv − ‖p_u − p_v‖²)²
+//! f(P) = ½ Σ_Ω (‖p_u − p_v‖² − d̃_uv)²  +  ½ Σ_Ψ w_uv max(0, l_uv − ‖p_u − p_v‖²)²
 //!      + ½ Σ_chiral (det[p1 − p0, p2 − p0, p3 − p0] − V)²
 //! ```
 //!
@@ -63,6 +63,36 @@ pub struct TrustRegionSettings {
     pub initial_radius: f64,
     /// Largest trust-region radius.
     pub max_radius: f64,
+    /// Smallest ratio of actual to predicted decrease at which a step is
+    /// taken.
+    pub accept_ratio: f64,
+    /// Factor on the radius after a poor step (ratio < 0.25).
+    pub shrink: f64,
+    /// Factor on the radius after a good step (ratio > 0.75) that reached the
+    /// boundary.
+    pub expand: f64,
+    /// Inner stopping rule: stop when ‖r‖ ≤ ‖r₀‖·min(‖r₀‖^θ, κ); this is κ.
+    pub cg_kappa: f64,
+    /// The θ of the inner stopping rule.
+    pub cg_theta: f64,
+    /// Preconditioner of the inner solver (fixed anchors only; the trust
+    /// region is then measured in the preconditioner's norm).
+    pub preconditioner: Preconditioner,
+    /// Isotropic share of each block-Jacobi block: a point's block is its
+    /// Gauss–Newton block plus this times its mean eigenvalue (keeps the
+    /// block positive definite where a point's edges are collinear).
+    pub preconditioner_shift: f64,
+}
+
+/// Preconditioner of the truncated conjugate-gradient inner solver.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Preconditioner {
+    /// None: the trust region is Euclidean.
+    None,
+    /// The K × K diagonal blocks of the Gauss–Newton Hessian, one per point,
+    /// shifted and normalised to unit mean eigenvalue.
+    #[default]
+    BlockJacobi,
 }
 
 impl Default for TrustRegionSettings {
@@ -75,6 +105,13 @@ impl Default for TrustRegionSettings {
             time_budget: None,
             initial_radius: 1.0,
             max_radius: 20.0,
+            accept_ratio: 0.1,
+            shrink: 0.25,
+            expand: 2.0,
+            cg_kappa: 0.1,
+            cg_theta: 1.0,
+            preconditioner: Preconditioner::None,
+            preconditioner_shift: 1.0,
         }
     }
 }
@@ -118,6 +155,8 @@ pub struct Workspace {
     h_delta: Vec<f64>,
     trial: Vec<f64>,
     mask: Vec<f64>,
+    z: Vec<f64>,
+    blocks: Vec<f64>,
 }
 
 impl Workspace {
@@ -139,9 +178,11 @@ impl Workspace {
             &mut self.h_delta,
             &mut self.trial,
             &mut self.mask,
+            &mut self.z,
         ] {
             v.resize(n, 0.0);
         }
+        self.blocks.resize(n * graph.dim, 0.0);
     }
 }
 
@@ -256,6 +297,94 @@ impl Cost<'_> {
         }
     }
 
+    /// Inverse block-Jacobi preconditioner at `x`: for every point its K × K
+    /// Gauss–Newton block `G`, shifted to `G + shift·tr(G)/K·I`, scaled so
+    /// that the mean eigenvalue over the variables is 1, inverted, into
+    /// `blocks` (K² per point, row-major; zero where `mask` is zero).
+    pub fn preconditioner(&self, x: &[f64], mask: &[f64], shift: f64, blocks: &mut [f64]) {
+        match self.graph.dim {
+            2 => self.precond_k::<2>(x, mask, shift, blocks),
+            _ => self.precond_k::<3>(x, mask, shift, blocks),
+        }
+    }
+
+    fn precond_k<const K: usize>(&self, x: &[f64], mask: &[f64], shift: f64, blocks: &mut [f64]) {
+        blocks.fill(0.0);
+        let kk = K * K;
+        let add = |blocks: &mut [f64], i: usize, w2: f64, d: &[f64; K]| {
+            let b = &mut blocks[i * kk..(i + 1) * kk];
+            for a in 0..K {
+                for c in 0..K {
+                    b[a * K + c] += w2 * d[a] * d[c];
+                }
+            }
+        };
+        for e in self.graph.edges.iter().chain(self.extra) {
+            let (u, v) = (e.u as usize, e.v as usize);
+            let d = sub::<K>(x, u, v);
+            add(blocks, u, 4.0, &d);
+            add(blocks, v, 4.0, &d);
+        }
+        for b in &self.graph.bounds {
+            let pu = combo_at::<K>(x, &b.u);
+            let pv = combo_at::<K>(x, &b.v);
+            let mut d = [0.0; K];
+            for c in 0..K {
+                d[c] = pu[c] - pv[c];
+            }
+            if b.d2 - dot(&d, &d) > 0.0 {
+                for (i, w) in b.u.terms().chain(b.v.terms()) {
+                    add(blocks, i, 4.0 * b.weight * w * w, &d);
+                }
+            }
+        }
+        for ch in &self.graph.chirals {
+            let (_, grad) = det_grad::<K>(x, &ch.idx);
+            for (k, row) in grad.iter().enumerate().take(K + 1) {
+                add(blocks, ch.idx[k] as usize, 1.0, row);
+            }
+        }
+        let n = blocks.len() / kk;
+        let (mut sum, mut count) = (0.0, 0usize);
+        for i in 0..n {
+            if mask[i * K] == 0.0 {
+                continue;
+            }
+            let b = &mut blocks[i * kk..(i + 1) * kk];
+            let mean = (0..K).map(|a| b[a * K + a]).sum::<f64>() / K as f64;
+            for a in 0..K {
+                b[a * K + a] += shift * mean;
+            }
+            sum += (1.0 + shift) * mean;
+            count += 1;
+        }
+        let scale = if count > 0 && sum > 0.0 { sum / count as f64 } else { 1.0 };
+        let floor = 1e-12 * scale;
+        for i in 0..n {
+            let b = &mut blocks[i * kk..(i + 1) * kk];
+            if mask[i * K] == 0.0 {
+                b.fill(0.0);
+                continue;
+            }
+            for a in 0..K {
+                b[a * K + a] += floor;
+            }
+            if K == 2 {
+                let m = Matrix2::new(b[0], b[1], b[2], b[3]) / scale;
+                let inv = m.try_inverse().unwrap_or_else(Matrix2::identity);
+                b.copy_from_slice(&[inv[(0, 0)], inv[(0, 1)], inv[(1, 0)], inv[(1, 1)]]);
+            } else {
+                let m = Matrix3::new(b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7], b[8]) / scale;
+                let inv = m.try_inverse().unwrap_or_else(Matrix3::identity);
+                for a in 0..3 {
+                    for c in 0..3 {
+                        b[a * 3 + c] = inv[(a, c)];
+                    }
+                }
+            }
+        }
+    }
+
     fn eval_k<const K: usize>(&self, x: &[f64], mut g: Option<&mut [f64]>) -> f64 {
         if let Some(g) = g.as_deref_mut() {
             g.fill(0.0);
@@ -282,11 +411,11 @@ impl Cost<'_> {
             }
             let r = b.d2 - dot(&d, &d);
             if r > 0.0 {
-                f += 0.5 * r * r;
+                f += 0.5 * b.weight * r * r;
                 if let Some(g) = g.as_deref_mut() {
                     let mut gd = [0.0; K];
                     for c in 0..K {
-                        gd[c] = -2.0 * r * d[c];
+                        gd[c] = -2.0 * b.weight * r * d[c];
                     }
                     add_combo(g, &b.u, &gd, 1.0);
                     add_combo(g, &b.v, &gd, -1.0);
@@ -341,7 +470,7 @@ impl Cost<'_> {
                 let dr = -2.0 * dot(&d, &s);
                     let mut h = [0.0; K];
                 for c in 0..K {
-                    h[c] = -2.0 * dr * d[c] - 2.0 * r * s[c];
+                    h[c] = b.weight * (-2.0 * dr * d[c] - 2.0 * r * s[c]);
                 }
                 add_combo(out, &b.u, &h, 1.0);
                 add_combo(out, &b.v, &h, -1.0);
@@ -395,6 +524,20 @@ impl Cost<'_> {
                     out[i * K + c] += dd * row[c] + r * srow[c];
                 }
             }
+        }
+    }
+}
+
+/// `z = M⁻¹ r` for block-diagonal `M⁻¹` (K² per point, row-major).
+fn apply_blocks(dim: usize, blocks: &[f64], r: &[f64], z: &mut [f64]) {
+    let kk = dim * dim;
+    for ((zi, ri), b) in z.chunks_exact_mut(dim).zip(r.chunks_exact(dim)).zip(blocks.chunks_exact(kk)) {
+        for a in 0..dim {
+            let mut s = 0.0;
+            for c in 0..dim {
+                s += b[a * dim + c] * ri[c];
+            }
+            zi[a] = s;
         }
     }
 }
@@ -545,46 +688,63 @@ pub fn solve(
         }
         iterations += 1;
 
-        // Truncated CG (Steihaug–Toint) on the model g·η + ½ η·Hη.
+        // Truncated CG (Steihaug–Toint) on the model g·η + ½ η·Hη, the trust
+        // region ‖η‖_M ≤ Δ in the preconditioner's norm.
+        let precondition = settings.preconditioner == Preconditioner::BlockJacobi && anchors == Anchors::Fixed;
+        if precondition {
+            cost.preconditioner(x, &ws.mask, settings.preconditioner_shift, &mut ws.blocks);
+        }
         ws.eta.fill(0.0);
         ws.h_eta.fill(0.0);
         ws.r.copy_from_slice(&ws.g);
-        let mut r_r = vdot(&ws.r, &ws.r);
-        let norm_r0 = r_r.sqrt();
-        for (d, r) in ws.delta.iter_mut().zip(&ws.r) {
-            *d = -r;
+        if precondition {
+            apply_blocks(dim, &ws.blocks, &ws.r, &mut ws.z);
+        } else {
+            ws.z.copy_from_slice(&ws.r);
         }
-        let (mut e_pe, mut e_pd, mut d_pd) = (0.0, 0.0, r_r);
+        let mut z_r = vdot(&ws.z, &ws.r);
+        let norm_r0 = vdot(&ws.r, &ws.r).sqrt();
+        for (d, z) in ws.delta.iter_mut().zip(&ws.z) {
+            *d = -z;
+        }
+        let (mut e_pe, mut e_pd, mut d_pd) = (0.0, 0.0, z_r);
+        let mut on_boundary = false;
         for _ in 0..settings.max_inner {
             inner_total += 1;
             cost.hess_vec(x, &ws.delta, &mut ws.h_delta);
             project(x, &mut ws.h_delta, &ws.mask);
             let d_hd = vdot(&ws.delta, &ws.h_delta);
-            let alpha = r_r / d_hd;
+            let alpha = z_r / d_hd;
             let e_pe_new = e_pe + 2.0 * alpha * e_pd + alpha * alpha * d_pd;
             if d_hd <= 0.0 || e_pe_new >= radius * radius {
                 let tau = (-e_pd + (e_pd * e_pd + d_pd * (radius * radius - e_pe)).max(0.0).sqrt())
                     / d_pd;
                 axpy(&mut ws.eta, tau, &ws.delta);
                 axpy(&mut ws.h_eta, tau, &ws.h_delta);
+                on_boundary = true;
                 break;
             }
             e_pe = e_pe_new;
             axpy(&mut ws.eta, alpha, &ws.delta);
             axpy(&mut ws.h_eta, alpha, &ws.h_delta);
             axpy(&mut ws.r, alpha, &ws.h_delta);
-            let r_r_new = vdot(&ws.r, &ws.r);
-            let norm_r = r_r_new.sqrt();
-            if norm_r <= norm_r0 * norm_r0.min(0.1) {
+            let norm_r = vdot(&ws.r, &ws.r).sqrt();
+            if norm_r <= norm_r0 * norm_r0.powf(settings.cg_theta).min(settings.cg_kappa) {
                 break;
             }
-            let beta = r_r_new / r_r;
-            r_r = r_r_new;
-            for (d, r) in ws.delta.iter_mut().zip(&ws.r) {
-                *d = -r + beta * *d;
+            if precondition {
+                apply_blocks(dim, &ws.blocks, &ws.r, &mut ws.z);
+            } else {
+                ws.z.copy_from_slice(&ws.r);
+            }
+            let z_r_new = vdot(&ws.z, &ws.r);
+            let beta = z_r_new / z_r;
+            z_r = z_r_new;
+            for (d, z) in ws.delta.iter_mut().zip(&ws.z) {
+                *d = -z + beta * *d;
             }
             e_pd = beta * (e_pd + alpha * d_pd);
-            d_pd = r_r + beta * beta * d_pd;
+            d_pd = z_r + beta * beta * d_pd;
         }
 
         // Retraction and ratio test.
@@ -600,13 +760,12 @@ pub fn solve(
         } else {
             -1.0
         };
-        let step = vdot(&ws.eta, &ws.eta).sqrt();
         if rho < 0.25 {
-            radius *= 0.25;
-        } else if rho > 0.75 && step >= 0.99 * radius {
-            radius = (2.0 * radius).min(settings.max_radius);
+            radius *= settings.shrink;
+        } else if rho > 0.75 && on_boundary {
+            radius = (settings.expand * radius).min(settings.max_radius);
         }
-        if rho > 0.1 {
+        if rho > settings.accept_ratio {
             x.copy_from_slice(&ws.trial);
             f = cost.eval(x, Some(&mut ws.g));
             project(x, &mut ws.g, &ws.mask);
