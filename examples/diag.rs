@@ -12,7 +12,11 @@ fn main() {
         Some(r) => (r.to_string(), true),
         None => (row.clone(), false),
     };
-    let (rows, _) = table_rows(Path::new("../shared/robots/ur10.urdf"), Some(Path::new("../shared/robots"))).unwrap();
+    let (rows, _) = table_rows(
+        Path::new("../shared/robots/ur10.urdf"),
+        Some(Path::new("../shared/robots")),
+    )
+    .unwrap();
     let (idx, spec) = rows
         .into_iter()
         .enumerate()
@@ -48,6 +52,13 @@ fn main() {
     if let Some(v) = env("INNER") {
         settings.trust_region.max_inner = v as usize;
     }
+    if let Some(f) = env("AXIS") {
+        let c = &spec.chain;
+        settings.graph.axis_length = Some(f * (c.reach() / c.dof() as f64).max(0.05));
+    }
+    if let Some(v) = env("LW") {
+        settings.graph.limit_weight = v;
+    }
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(idx as u64);
     let mut chain = spec.chain.clone();
     let nolim = std::env::var_os("NOLIM").is_some();
@@ -73,7 +84,9 @@ fn main() {
         }
         let q = chain.random_config(&mut rng);
         let goal = goal_of(&chain, &q);
-        let only = std::env::var("ONLY").ok().and_then(|v| v.parse::<usize>().ok());
+        let only = std::env::var("ONLY")
+            .ok()
+            .and_then(|v| v.parse::<usize>().ok());
         if only == Some(t) {
             unsafe { std::env::set_var("EDMIK_TRACE", "1") };
         }
@@ -110,15 +123,48 @@ fn main() {
             let mut frames = vec![nalgebra::Isometry3::identity(); sc.dof() + 1];
             g.points_at(&sc, &q0, &mut frames, &mut x);
             g.place_anchors(&sc, &goal, &mut x);
-            let cost = edmik::riemannian::Cost { graph: &g, extra: &[] };
+            let cost = edmik::riemannian::Cost {
+                graph: &g,
+                extra: &[],
+            };
             let mut ws = edmik::riemannian::Workspace::new(&g);
-            let rep = edmik::riemannian::solve(&cost, edmik::riemannian::Anchors::Fixed, &mut x, &mut ws, &settings.trust_region);
-            let only_edges = edmik::graph::Graph { bounds: vec![], chirals: vec![], ..g.clone() };
-            let fe = edmik::riemannian::Cost { graph: &only_edges, extra: &[] }.eval(&x, None);
-            let only_b = edmik::graph::Graph { edges: vec![], chirals: vec![], ..g.clone() };
-            let fb = edmik::riemannian::Cost { graph: &only_b, extra: &[] }.eval(&x, None);
-            let only_c = edmik::graph::Graph { edges: vec![], bounds: vec![], ..g.clone() };
-            let fc = edmik::riemannian::Cost { graph: &only_c, extra: &[] }.eval(&x, None);
+            let rep = edmik::riemannian::solve(
+                &cost,
+                edmik::riemannian::Anchors::Fixed,
+                &mut x,
+                &mut ws,
+                &settings.trust_region,
+            );
+            let only_edges = edmik::graph::Graph {
+                bounds: vec![],
+                chirals: vec![],
+                ..g.clone()
+            };
+            let fe = edmik::riemannian::Cost {
+                graph: &only_edges,
+                extra: &[],
+            }
+            .eval(&x, None);
+            let only_b = edmik::graph::Graph {
+                edges: vec![],
+                chirals: vec![],
+                ..g.clone()
+            };
+            let fb = edmik::riemannian::Cost {
+                graph: &only_b,
+                extra: &[],
+            }
+            .eval(&x, None);
+            let only_c = edmik::graph::Graph {
+                edges: vec![],
+                bounds: vec![],
+                ..g.clone()
+            };
+            let fc = edmik::riemannian::Cost {
+                graph: &only_c,
+                extra: &[],
+            }
+            .eval(&x, None);
             // Active bounds by joint.
             let mut act = vec![];
             for b in &g.bounds {
@@ -138,15 +184,27 @@ fn main() {
                     act.push(format!("{:?}:{:.1e}", b.kind, b.d2 - d2));
                 }
             }
-            let lims: Vec<String> = sc.joints.iter().map(|j| j.limits.map_or("-".into(), |l| format!("{:.2}", l.upper))).collect();
+            let lims: Vec<String> = sc
+                .joints
+                .iter()
+                .map(|j| j.limits.map_or("-".into(), |l| format!("{:.2}", l.upper)))
+                .collect();
             let qs: Vec<String> = q.iter().map(|v| format!("{v:.2}")).collect();
             let qr: Vec<String> = sol.q.iter().map(|v| format!("{v:.2}")).collect();
-            println!("t{t} it {} f {:.2e} edges {fe:.2e} bounds {fb:.2e} chiral {fc:.2e} active {act:?}\n   lim {lims:?}\n   q   {qs:?}\n   sol {qr:?}", rep.iterations, rep.cost);
+            println!(
+                "t{t} it {} f {:.2e} edges {fe:.2e} bounds {fb:.2e} chiral {fc:.2e} active {act:?}\n   lim {lims:?}\n   q   {qs:?}\n   sol {qr:?}",
+                rep.iterations, rep.cost
+            );
         }
         if std::env::var("V").is_ok() {
             println!(
                 "t{t} {kind} it {} cost {:.3e} pe {:.3e} oe {:.3e} {:?} res {:.2e}",
-                sol.iterations, sol.cost, sol.position_error, sol.orientation_error, sol.failures, sol.recovery_residual
+                sol.iterations,
+                sol.cost,
+                sol.position_error,
+                sol.orientation_error,
+                sol.failures,
+                sol.recovery_residual
             );
         }
     }

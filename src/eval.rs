@@ -161,7 +161,10 @@ pub fn run_row(spec: &RowSpec, trials: usize, seed: u64, settings: &Settings) ->
 
 /// The rows of the table: the paper's ten, then the extra rows whose URDFs
 /// are found in `robots_dir` (a note for each one that is not).
-pub fn table_rows(ur10: &Path, robots_dir: Option<&Path>) -> crate::Result<(Vec<RowSpec>, Vec<String>)> {
+pub fn table_rows(
+    ur10: &Path,
+    robots_dir: Option<&Path>,
+) -> crate::Result<(Vec<RowSpec>, Vec<String>)> {
     let mut rows = Vec::new();
     let mut notes = Vec::new();
     let ur10 = Chain::from_urdf_file(ur10, "world", "ee_link")?;
@@ -205,7 +208,9 @@ pub fn table_rows(ur10: &Path, robots_dir: Option<&Path>) -> crate::Result<(Vec<
             }),
             None => notes.push(format!(
                 "extra row {name} skipped: {file} not found in {}",
-                robots_dir.map_or("(no robots folder)".to_string(), |d| d.display().to_string())
+                robots_dir.map_or("(no robots folder)".to_string(), |d| d
+                    .display()
+                    .to_string())
             )),
         }
     }

@@ -81,6 +81,12 @@ pub struct GraphSettings {
     /// iterations of long limited chains and lifts planar-100 with limits
     /// from 60 % to 98 % of goals.
     pub limit_weight: f64,
+    /// Distance from the axis (model units) of the parent point of a
+    /// revolute joint-limit bound where no existing point pair serves: a
+    /// virtual point there, so every limit has the same lever. `None` uses the
+    /// parent point farthest from the axis. One unit against `None`: UR10 with
+    /// random limits 65 → 70 % of goals, Panda and iiwa within one goal.
+    pub limit_lever: Option<f64>,
 }
 
 impl Default for GraphSettings {
@@ -90,6 +96,7 @@ impl Default for GraphSettings {
             margin: 0.0,
             sample_spacing: 0.5,
             limit_weight: 0.1,
+            limit_lever: Some(1.0),
         }
     }
 }
@@ -237,13 +244,20 @@ const SAME: f64 = 1e-9;
 
 impl Builder {
     fn flat(&self, v: Vector3<f64>) -> Vector3<f64> {
-        if self.dim == 2 { Vector3::new(v.x, v.y, 0.0) } else { v }
+        if self.dim == 2 {
+            Vector3::new(v.x, v.y, 0.0)
+        } else {
+            v
+        }
     }
 
     /// The point of `body` at `local`, reusing one already there.
     fn member(&mut self, body: usize, local: Vector3<f64>) -> u32 {
         let local = self.flat(local);
-        if let Some(&(i, _)) = self.bodies[body].iter().find(|(_, l)| (l - local).norm() < SAME) {
+        if let Some(&(i, _)) = self.bodies[body]
+            .iter()
+            .find(|(_, l)| (l - local).norm() < SAME)
+        {
             return i;
         }
         let i = self.points.len() as u32;
@@ -329,7 +343,11 @@ fn normal_to(frame: &[Vector3<f64>], dim: usize, hint: Option<Vector3<f64>>) -> 
     let candidates: &[Vector3<f64>] = if dim == 2 {
         &[Vector3::new(0.0, 1.0, 0.0), Vector3::new(1.0, 0.0, 0.0)]
     } else {
-        &[Vector3::new(0.0, 0.0, 1.0), Vector3::new(0.0, 1.0, 0.0), Vector3::new(1.0, 0.0, 0.0)]
+        &[
+            Vector3::new(0.0, 0.0, 1.0),
+            Vector3::new(0.0, 1.0, 0.0),
+            Vector3::new(1.0, 0.0, 0.0),
+        ]
     };
     let mut best = candidates[0];
     let mut best_norm = -1.0;
@@ -388,9 +406,18 @@ fn det(dim: usize, a: &Vector3<f64>, b: &Vector3<f64>, c: &Vector3<f64>, o: &Vec
 
 impl Graph {
     /// Builds the graph of `chain` for goals of `kind`, with obstacle spheres.
-    pub fn new(chain: &Chain, kind: GoalKind, spheres: &[Sphere], settings: &GraphSettings) -> Graph {
+    pub fn new(
+        chain: &Chain,
+        kind: GoalKind,
+        spheres: &[Sphere],
+        settings: &GraphSettings,
+    ) -> Graph {
         let n = chain.dof();
-        let dim = if chain.kind == ChainKind::Planar { 2 } else { 3 };
+        let dim = if chain.kind == ChainKind::Planar {
+            2
+        } else {
+            3
+        };
         let scale = match chain.kind {
             ChainKind::Arm => settings
                 .axis_length
@@ -468,7 +495,15 @@ impl Graph {
                 }
                 continue;
             }
-            limit_revolute(&mut b, chain, j, lim.mid(), lim.upper, inv);
+            limit_revolute(
+                &mut b,
+                chain,
+                j,
+                lim.mid(),
+                lim.upper,
+                inv,
+                settings.limit_lever,
+            );
         }
 
         // Obstacles: anchors, and bounds on points along each link's capsules.
@@ -485,7 +520,10 @@ impl Graph {
             sphere_points.push(i);
         }
         if !spheres.is_empty() {
-            let min_r = spheres.iter().map(|s| s.radius).fold(f64::INFINITY, f64::min);
+            let min_r = spheres
+                .iter()
+                .map(|s| s.radius)
+                .fold(f64::INFINITY, f64::min);
             let spacing = (settings.sample_spacing * min_r).max(1e-3) * inv;
             for link in &chain.links {
                 let body = link.body;
@@ -569,7 +607,13 @@ impl Graph {
     /// Positions of every point at configuration `q` (model units), written
     /// into `x` (`dim` per point). Anchors get their place at `q` too; call
     /// [`Graph::place_anchors`] after this to put them at the goal.
-    pub fn points_at(&self, chain: &Chain, q: &[f64], frames: &mut [Isometry3<f64>], x: &mut [f64]) {
+    pub fn points_at(
+        &self,
+        chain: &Chain,
+        q: &[f64],
+        frames: &mut [Isometry3<f64>],
+        x: &mut [f64],
+    ) {
         chain.body_frames(q, frames);
         let inv = 1.0 / self.scale;
         for (i, p) in self.points.iter().enumerate() {
@@ -599,7 +643,15 @@ impl Graph {
 }
 
 /// Bound encoding `lo ≤ θ ≤ hi` of revolute joint `j` (DESIGN §3).
-fn limit_revolute(b: &mut Builder, chain: &Chain, j: usize, mid: f64, hi: f64, inv: f64) {
+fn limit_revolute(
+    b: &mut Builder,
+    chain: &Chain,
+    j: usize,
+    mid: f64,
+    hi: f64,
+    inv: f64,
+    lever: Option<f64>,
+) {
     let joint = &chain.joints[j];
     let frame = Isometry3::from_parts(
         nalgebra::Translation3::from(joint.origin.translation.vector * inv),
@@ -612,7 +664,12 @@ fn limit_revolute(b: &mut Builder, chain: &Chain, j: usize, mid: f64, hi: f64, i
     // (which is the joint frame turned by θ).
     let parent: Vec<(u32, Vector3<f64>)> = b.bodies[j]
         .iter()
-        .map(|&(i, l)| (i, frame.inverse_transform_vector(&(l - frame.translation.vector))))
+        .map(|&(i, l)| {
+            (
+                i,
+                frame.inverse_transform_vector(&(l - frame.translation.vector)),
+            )
+        })
         .collect();
     let child = b.bodies[j + 1].clone();
     let min_r = 1e-3;
@@ -629,23 +686,29 @@ fn limit_revolute(b: &mut Builder, chain: &Chain, j: usize, mid: f64, hi: f64, i
             }
             if pa.normalize().dot(&pc.normalize()) < -1.0 + 1e-12 {
                 let d2 = (a - turn(hi) * c).norm_squared();
-                b.bounds.push((Ref::Real(ia), Ref::Real(ic), d2, BoundKind::Limit(j)));
+                b.bounds
+                    .push((Ref::Real(ia), Ref::Real(ic), d2, BoundKind::Limit(j)));
                 return;
             }
         }
     }
-    // Otherwise: the parent point farthest from the axis (or a new one), and a
-    // child point opposite it at mid.
+    // Otherwise: a parent point at `lever` from the axis (or, without a lever,
+    // the parent point farthest from the axis, or a new one), and a child
+    // point opposite it at mid.
     let best = parent
         .iter()
         .map(|&(i, a)| (i, a, perp(a).norm()))
         .max_by(|x, y| x.2.total_cmp(&y.2));
     let (aref, a) = match best {
-        Some((i, a, r)) if r >= 0.1 => (Ref::Real(i), a),
+        Some((i, a, r)) if r >= 0.1 && lever.is_none() => (Ref::Real(i), a),
         _ => {
             // A unit vector normal to the axis, in the joint frame.
-            let n = if axis.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
-            let a = perp(n).normalize();
+            let n = if axis.x.abs() < 0.9 {
+                Vector3::x()
+            } else {
+                Vector3::y()
+            };
+            let a = perp(n).normalize() * lever.unwrap_or(1.0);
             let local = frame * nalgebra::Point3::from(a);
             let local = b.flat(local.coords);
             b.virtuals[j].push(local);
@@ -656,7 +719,8 @@ fn limit_revolute(b: &mut Builder, chain: &Chain, j: usize, mid: f64, hi: f64, i
     let c = b.flat(turn(-mid) * opposite);
     b.virtuals[j + 1].push(c);
     let d2 = (a - turn(hi) * c).norm_squared();
-    b.bounds.push((aref, Ref::Virtual(j + 1, c), d2, BoundKind::Limit(j)));
+    b.bounds
+        .push((aref, Ref::Virtual(j + 1, c), d2, BoundKind::Limit(j)));
 }
 
 /// Bending limit `|β| ≤ w` of the y joint `j` of a spherical chain: the centres
@@ -669,7 +733,10 @@ fn limit_spherical(b: &mut Builder, j: usize, w: f64) {
         .map(|&(i, _)| i);
     // Centre before: the previous link's near end, or the base direction point.
     let before = if j == 1 {
-        b.bodies[0].iter().find(|(_, l)| l.norm() > 0.5).map(|&(i, _)| i)
+        b.bodies[0]
+            .iter()
+            .find(|(_, l)| l.norm() > 0.5)
+            .map(|&(i, _)| i)
     } else {
         b.bodies[j - 1]
             .iter()
@@ -678,12 +745,19 @@ fn limit_spherical(b: &mut Builder, j: usize, w: f64) {
     };
     if let (Some(u), Some(v)) = (before, after) {
         let d2 = 2.0 + 2.0 * w.min(std::f64::consts::PI).cos();
-        b.bounds.push((Ref::Real(u), Ref::Real(v), d2, BoundKind::Limit(j)));
+        b.bounds
+            .push((Ref::Real(u), Ref::Real(v), d2, BoundKind::Limit(j)));
     }
 }
 
 /// Frames, edges, chirality and combos for every body.
-fn finish(mut b: Builder, scale: f64, kind: GoalKind, spheres: Vec<Sphere>, limit_weight: f64) -> Graph {
+fn finish(
+    mut b: Builder,
+    scale: f64,
+    kind: GoalKind,
+    spheres: Vec<Sphere>,
+    limit_weight: f64,
+) -> Graph {
     let dim = b.dim;
     let tol = 1e-3;
     let mut edges = Vec::new();
@@ -714,11 +788,16 @@ fn finish(mut b: Builder, scale: f64, kind: GoalKind, spheres: Vec<Sphere>, limi
                 let i = b.points.len() as u32;
                 // An extra point on a body that is anchored as a whole is an
                 // anchor too.
-                let sources: Vec<Option<AnchorSource>> =
-                    b.bodies[body].iter().map(|m| b.points[m.0 as usize].anchor).collect();
+                let sources: Vec<Option<AnchorSource>> = b.bodies[body]
+                    .iter()
+                    .map(|m| b.points[m.0 as usize].anchor)
+                    .collect();
                 let anchor = if body == 0 {
                     Some(AnchorSource::Fixed(extra))
-                } else if sources.iter().all(|s| matches!(s, Some(AnchorSource::TipBody(_)))) {
+                } else if sources
+                    .iter()
+                    .all(|s| matches!(s, Some(AnchorSource::TipBody(_))))
+                {
                     Some(AnchorSource::TipBody(extra))
                 } else {
                     None
@@ -778,7 +857,10 @@ fn finish(mut b: Builder, scale: f64, kind: GoalKind, spheres: Vec<Sphere>, limi
             Ref::Real(i) => Combo::point(i),
             Ref::Virtual(body, local) => {
                 let frame = &frames[body];
-                if let Some(&(i, _)) = b.bodies[body].iter().find(|(_, l)| (l - local).norm() < SAME) {
+                if let Some(&(i, _)) = b.bodies[body]
+                    .iter()
+                    .find(|(_, l)| (l - local).norm() < SAME)
+                {
                     return Combo::point(i);
                 }
                 let locals: Vec<Vector3<f64>> = frame.iter().map(|f| f.1).collect();

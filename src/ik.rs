@@ -13,7 +13,7 @@ use nalgebra::Isometry3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::graph::{Edge, Graph, GoalKind, GraphSettings, Sphere};
+use crate::graph::{Edge, GoalKind, Graph, GraphSettings, Sphere};
 use crate::recover;
 use crate::riemannian::{self, Anchors, Cost, Report, TrustRegionSettings, Workspace};
 use crate::robot::Chain;
@@ -147,7 +147,8 @@ impl Model {
             GoalKind::Position => 1,
             GoalKind::Aim => 2,
         };
-        self.graphs[slot].get_or_init(|| Graph::new(&self.chain, kind, &self.spheres, &self.graph_settings))
+        self.graphs[slot]
+            .get_or_init(|| Graph::new(&self.chain, kind, &self.spheres, &self.graph_settings))
     }
 }
 
@@ -256,11 +257,16 @@ impl Solver {
                 limits: !chain.within_limits(&self.q, self.settings.limit_tolerance),
             };
             let better = best.as_ref().is_none_or(|b| {
-                (failures.count(), pe + oe) < (b.failures.count(), b.position_error + b.orientation_error)
+                (failures.count(), pe + oe)
+                    < (b.failures.count(), b.position_error + b.orientation_error)
             });
             if better {
                 best = Some(Solution {
-                    status: if failures.none() { Status::Solved } else { Status::NotConverged },
+                    status: if failures.none() {
+                        Status::Solved
+                    } else {
+                        Status::NotConverged
+                    },
                     q: self.q.clone(),
                     position_error: pe,
                     orientation_error: oe,
@@ -307,7 +313,13 @@ impl Solver {
             graph,
             extra: &self.extra,
         };
-        let report = riemannian::solve(&cost, anchors, &mut self.x, &mut self.ws, &self.settings.trust_region);
+        let report = riemannian::solve(
+            &cost,
+            anchors,
+            &mut self.x,
+            &mut self.ws,
+            &self.settings.trust_region,
+        );
         if anchors == Anchors::Free {
             recover::align_anchors(graph, &mut self.x, &self.target);
         }

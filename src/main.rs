@@ -11,7 +11,11 @@ use edmik::{Chain, Goal};
 use serde_json::json;
 
 #[derive(Parser)]
-#[command(name = "edmik", version, about = "Collision-free inverse kinematics as low-rank EDM completion")]
+#[command(
+    name = "edmik",
+    version,
+    about = "Collision-free inverse kinematics as low-rank EDM completion"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -90,13 +94,29 @@ struct SolveArgs {
     #[arg(long)]
     builtin: Option<String>,
     /// Goal position x,y,z (metres, base frame).
-    #[arg(long, value_delimiter = ',', num_args = 3, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        num_args = 3,
+        allow_negative_numbers = true
+    )]
     position: Option<Vec<f64>>,
     /// Goal orientation as a quaternion x,y,z,w.
-    #[arg(long, value_delimiter = ',', num_args = 4, allow_negative_numbers = true, conflicts_with = "rpy")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        num_args = 4,
+        allow_negative_numbers = true,
+        conflicts_with = "rpy"
+    )]
     quaternion: Option<Vec<f64>>,
     /// Goal orientation as roll,pitch,yaw (fixed axes, radians).
-    #[arg(long, value_delimiter = ',', num_args = 3, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        num_args = 3,
+        allow_negative_numbers = true
+    )]
     rpy: Option<Vec<f64>>,
     #[command(flatten)]
     pipeline: PipelineArgs,
@@ -183,21 +203,27 @@ fn table(a: TableArgs) -> edmik::Result<ExitCode> {
     if a.json {
         println!("{}", json!({ "rows": rows, "notes": notes }));
     } else {
-        println!("* random symmetric joint limits (≥ 0.2 rad about 0); (extra) = the robot's own URDF limits");
+        println!(
+            "* random symmetric joint limits (≥ 0.2 rad about 0); (extra) = the robot's own URDF limits"
+        );
     }
     Ok(ExitCode::SUCCESS)
 }
 
 fn goal_from_args(chain: &Chain, a: &SolveArgs) -> edmik::Result<Goal> {
     let Some(p) = &a.position else {
-        return Err(edmik::Error::Invalid("a goal needs --position x,y,z".into()));
+        return Err(edmik::Error::Invalid(
+            "a goal needs --position x,y,z".into(),
+        ));
     };
     let position = Point3::new(p[0], p[1], p[2]);
     let rotation = match (&a.quaternion, &a.rpy) {
         (Some(q), _) => {
             let quat = edmik::nalgebra::Quaternion::new(q[3], q[0], q[1], q[2]);
             if !(quat.norm() > 1e-12) {
-                return Err(edmik::Error::Invalid("--quaternion must not be zero".into()));
+                return Err(edmik::Error::Invalid(
+                    "--quaternion must not be zero".into(),
+                ));
             }
             Some(UnitQuaternion::from_quaternion(quat))
         }
@@ -209,7 +235,10 @@ fn goal_from_args(chain: &Chain, a: &SolveArgs) -> edmik::Result<Goal> {
             position,
             direction: edmik::nalgebra::Unit::new_normalize(r * edmik::nalgebra::Vector3::z()),
         },
-        Some(r) => Goal::Pose(Isometry3::from_parts(Translation3::from(position.coords), r)),
+        Some(r) => Goal::Pose(Isometry3::from_parts(
+            Translation3::from(position.coords),
+            r,
+        )),
         None => Goal::Position(position),
     })
 }
@@ -276,19 +305,24 @@ fn print_solution(chain: &Chain, label: &str, sol: &Solution) {
 
 fn solve(a: SolveArgs) -> edmik::Result<ExitCode> {
     if a.scene.is_some() {
-        return Err(edmik::Error::Invalid("scene files are not supported yet".into()));
+        return Err(edmik::Error::Invalid(
+            "scene files are not supported yet".into(),
+        ));
     }
     let chain = match (&a.urdf, &a.builtin) {
         (Some(u), _) => {
             let (Some(b), Some(t)) = (&a.base, &a.tip) else {
-                return Err(edmik::Error::Invalid("--urdf needs --base and --tip".into()));
+                return Err(edmik::Error::Invalid(
+                    "--urdf needs --base and --tip".into(),
+                ));
             };
             Chain::from_urdf_file(u, b, t)?
         }
         (None, Some(b)) => Chain::builtin_by_name(b)?,
         (None, None) => {
             return Err(edmik::Error::Invalid(
-                "give a scene file, or --urdf FILE --base LINK --tip LINK, or --builtin NAME".into(),
+                "give a scene file, or --urdf FILE --base LINK --tip LINK, or --builtin NAME"
+                    .into(),
             ));
         }
     };

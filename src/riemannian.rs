@@ -243,6 +243,7 @@ fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
 }
 
 /// Gradient of the signed volume with respect to the simplex's points.
+#[allow(clippy::needless_range_loop)]
 fn det_grad<const K: usize>(x: &[f64], idx: &[u32; 4]) -> (f64, [[f64; K]; 4]) {
     let o = idx[0] as usize;
     let mut out = [[0.0; K]; 4];
@@ -358,7 +359,11 @@ impl Cost<'_> {
             sum += (1.0 + shift) * mean;
             count += 1;
         }
-        let scale = if count > 0 && sum > 0.0 { sum / count as f64 } else { 1.0 };
+        let scale = if count > 0 && sum > 0.0 {
+            sum / count as f64
+        } else {
+            1.0
+        };
         let floor = 1e-12 * scale;
         for i in 0..n {
             let b = &mut blocks[i * kk..(i + 1) * kk];
@@ -438,6 +443,7 @@ impl Cost<'_> {
         f
     }
 
+    #[allow(clippy::needless_range_loop)]
     fn hess_k<const K: usize>(&self, x: &[f64], xi: &[f64], out: &mut [f64]) {
         out.fill(0.0);
         for e in self.graph.edges.iter().chain(self.extra) {
@@ -468,7 +474,7 @@ impl Cost<'_> {
                     s[c] = su[c] - sv[c];
                 }
                 let dr = -2.0 * dot(&d, &s);
-                    let mut h = [0.0; K];
+                let mut h = [0.0; K];
                 for c in 0..K {
                     h[c] = b.weight * (-2.0 * dr * d[c] - 2.0 * r * s[c]);
                 }
@@ -531,7 +537,11 @@ impl Cost<'_> {
 /// `z = M⁻¹ r` for block-diagonal `M⁻¹` (K² per point, row-major).
 fn apply_blocks(dim: usize, blocks: &[f64], r: &[f64], z: &mut [f64]) {
     let kk = dim * dim;
-    for ((zi, ri), b) in z.chunks_exact_mut(dim).zip(r.chunks_exact(dim)).zip(blocks.chunks_exact(kk)) {
+    for ((zi, ri), b) in z
+        .chunks_exact_mut(dim)
+        .zip(r.chunks_exact(dim))
+        .zip(blocks.chunks_exact(kk))
+    {
         for a in 0..dim {
             let mut s = 0.0;
             for c in 0..dim {
@@ -640,7 +650,11 @@ pub fn solve(
     let start = Instant::now();
     // Mask: 1 on variables, 0 on constants.
     for (i, p) in graph.points.iter().enumerate() {
-        let m = if anchors == Anchors::Fixed && p.anchor.is_some() { 0.0 } else { 1.0 };
+        let m = if anchors == Anchors::Fixed && p.anchor.is_some() {
+            0.0
+        } else {
+            1.0
+        };
         ws.mask[i * dim..(i + 1) * dim].fill(m);
     }
     if anchors == Anchors::Free {
@@ -690,7 +704,8 @@ pub fn solve(
 
         // Truncated CG (Steihaug–Toint) on the model g·η + ½ η·Hη, the trust
         // region ‖η‖_M ≤ Δ in the preconditioner's norm.
-        let precondition = settings.preconditioner == Preconditioner::BlockJacobi && anchors == Anchors::Fixed;
+        let precondition =
+            settings.preconditioner == Preconditioner::BlockJacobi && anchors == Anchors::Fixed;
         if precondition {
             cost.preconditioner(x, &ws.mask, settings.preconditioner_shift, &mut ws.blocks);
         }
@@ -717,7 +732,10 @@ pub fn solve(
             let alpha = z_r / d_hd;
             let e_pe_new = e_pe + 2.0 * alpha * e_pd + alpha * alpha * d_pd;
             if d_hd <= 0.0 || e_pe_new >= radius * radius {
-                let tau = (-e_pd + (e_pd * e_pd + d_pd * (radius * radius - e_pe)).max(0.0).sqrt())
+                let tau = (-e_pd
+                    + (e_pd * e_pd + d_pd * (radius * radius - e_pe))
+                        .max(0.0)
+                        .sqrt())
                     / d_pd;
                 axpy(&mut ws.eta, tau, &ws.delta);
                 axpy(&mut ws.h_eta, tau, &ws.h_delta);
@@ -781,5 +799,62 @@ pub fn solve(
         iterations,
         inner_iterations: inner_total,
         stop,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::graph::{GoalKind, GraphSettings};
+    use crate::robot::Chain;
+
+    /// Gradient and Hessian-vector product against central differences, with
+    /// weighted limit hinges active.
+    #[test]
+    fn derivatives_match_finite_differences() {
+        for chain in [Chain::planar(6), Chain::spherical(6)] {
+            let mut chain = chain;
+            let w = vec![0.3; chain.limitable_joints()];
+            chain.set_symmetric_limits(&w);
+            let graph = Graph::new(&chain, GoalKind::Pose, &[], &GraphSettings::default());
+            assert!(!graph.bounds.is_empty());
+            let n = graph.len() * graph.dim;
+            let x: Vec<f64> = (0..n)
+                .map(|i| ((i * 7919 % 13) as f64) / 5.0 - 1.0)
+                .collect();
+            let xi: Vec<f64> = (0..n).map(|i| ((i * 31 % 7) as f64) / 3.0 - 1.0).collect();
+            let cost = Cost {
+                graph: &graph,
+                extra: &[],
+            };
+            let mut g = vec![0.0; n];
+            cost.eval(&x, Some(&mut g));
+            let h = 1e-6;
+            let at = |s: f64| {
+                x.iter()
+                    .zip(&xi)
+                    .map(|(a, b)| a + s * b)
+                    .collect::<Vec<f64>>()
+            };
+            let fd = (cost.eval(&at(h), None) - cost.eval(&at(-h), None)) / (2.0 * h);
+            let an = vdot(&g, &xi);
+            assert!(
+                (fd - an).abs() <= 1e-6 * an.abs().max(1.0),
+                "gradient {fd} vs {an}"
+            );
+            let (mut gp, mut gm, mut hv) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            cost.eval(&at(h), Some(&mut gp));
+            cost.eval(&at(-h), Some(&mut gm));
+            cost.hess_vec(&x, &xi, &mut hv);
+            let scale = hv.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            for i in 0..n {
+                let fdh = (gp[i] - gm[i]) / (2.0 * h);
+                assert!(
+                    (fdh - hv[i]).abs() <= 1e-5 * scale,
+                    "hessian row {i}: {fdh} vs {}",
+                    hv[i]
+                );
+            }
+        }
     }
 }
