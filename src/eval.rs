@@ -130,6 +130,7 @@ pub fn run_row(spec: &RowSpec, trials: usize, seed: u64, settings: &Settings) ->
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut chain = spec.chain.clone();
     let mut solver = Solver::new(chain.clone(), settings.clone());
+    let zero = vec![0.0; chain.dof()];
     let mut times = Vec::with_capacity(trials);
     let (mut solved, mut iterations, mut attempts) = (0, 0, 0);
     let (mut max_pe, mut max_oe) = (0.0f64, 0.0f64);
@@ -144,7 +145,7 @@ pub fn run_row(spec: &RowSpec, trials: usize, seed: u64, settings: &Settings) ->
         let q = chain.random_config(&mut rng);
         let goal = goal_of(&chain, &q);
         solver.prepare(&goal);
-        let sol = solver.solve(&goal);
+        let sol = solver.solve_from(&goal, &zero);
         times.push(sol.time);
         iterations += sol.iterations;
         attempts += sol.attempts;

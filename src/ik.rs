@@ -12,7 +12,7 @@
 use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Point3, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -82,7 +82,7 @@ impl Default for Settings {
             cover_radius: 0.1,
             max_cover_balls: 24,
             polish: true,
-            polish_handoff: 1e-6,
+            polish_handoff: 3e-3,
             polish_settings: PolishSettings::default(),
             collision: CollisionSettings::default(),
             margin: 0.0,
@@ -199,6 +199,8 @@ pub struct Solution {
     pub attempts: usize,
     /// Trust-region iterations over all attempts.
     pub iterations: usize,
+    /// Inner (conjugate-gradient) iterations over all attempts.
+    pub inner_iterations: usize,
     /// Final cost of the best attempt's Riemannian solve (model units).
     pub cost: f64,
     /// What polish did on the best attempt, if it ran.
@@ -271,12 +273,13 @@ struct Attempt {
 }
 
 impl Attempt {
-    /// Sort key: fewer pose failures, then no collision, then smaller error,
-    /// then more clearance.
-    fn key(&self) -> (usize, bool, f64, f64) {
+    /// Sort key: fewer pose failures, then no collision, then a converged
+    /// polish, then smaller error, then more clearance.
+    fn key(&self) -> (usize, bool, bool, f64, f64) {
         (
             self.failures.pose(),
             self.failures.collision,
+            self.polish.is_some_and(|p| !p.converged),
             self.position_error + self.orientation_error,
             -self.clearance.map_or(0.0, |c| c.distance),
         )
@@ -385,10 +388,29 @@ impl Solver {
         col.clearance(&model.chain, &self.frames)
     }
 
-    /// Solves for `goal` starting from the zero configuration.
+    /// Solves for `goal`, starting from [`Solver::start_for`] it.
     pub fn solve(&mut self, goal: &Goal) -> Solution {
-        let zero = vec![0.0; self.chain().dof()];
-        self.solve_from(goal, &zero)
+        let start = self.start_for(goal);
+        self.solve_from(goal, &start)
+    }
+
+    /// The default first start for `goal`: the zero configuration with the
+    /// first joint turned so that the arm faces the goal (clamped into the
+    /// limits).
+    pub fn start_for(&self, goal: &Goal) -> Vec<f64> {
+        let chain = self.chain();
+        let mut q = vec![0.0; chain.dof()];
+        let joint = &chain.joints[0];
+        let axis = joint.axis.into_inner();
+        let tip = joint.origin.inverse() * Point3::from(chain.fk(&q).translation.vector);
+        let target = joint.origin.inverse() * goal.position();
+        let perp = |v: Vector3<f64>| v - axis * axis.dot(&v);
+        let (c, v) = (perp(tip.coords), perp(target.coords));
+        if c.norm() > 1e-9 && v.norm() > 1e-9 {
+            q[0] = axis.dot(&c.cross(&v)).atan2(c.dot(&v));
+        }
+        chain.clamp(&mut q);
+        q
     }
 
     /// Solves for `goal`, the first attempt starting from `start`.
@@ -424,6 +446,7 @@ impl Solver {
                 recovery_residual: 0.0,
                 attempts: 0,
                 iterations: 0,
+                inner_iterations: 0,
                 cost: f64::NAN,
                 polish: None,
                 warm: false,
@@ -433,7 +456,7 @@ impl Solver {
         }
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut best: Option<(Attempt, Vec<f64>)> = None;
-        let mut iterations = 0;
+        let (mut iterations, mut inner) = (0, 0);
         let mut attempts = 0;
         let mut warm_win = false;
         if warm && self.settings.polish {
@@ -453,9 +476,11 @@ impl Solver {
             attempts += 1;
             let (report, residual) = self.edm(&model, goal);
             iterations += report.iterations;
+            inner += report.inner_iterations;
             let polish = self.settings.polish.then(|| self.polish(&model, goal));
             let a = self.verify(&model, goal, Some(report), residual, polish);
-            let done = a.failures.none();
+            // With polish, keep trying until an answer is also precise.
+            let done = a.failures.none() && polish.is_none_or(|p| p.converged);
             if best.as_ref().is_none_or(|(b, _)| a.key() < b.key()) {
                 best = Some((a, self.q.clone()));
             }
@@ -481,6 +506,7 @@ impl Solver {
             recovery_residual: a.residual,
             attempts,
             iterations,
+            inner_iterations: inner,
             cost: a.report.map_or(0.0, |r| r.cost),
             polish: a.polish,
             warm: warm_win,
