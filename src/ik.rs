@@ -220,18 +220,21 @@ struct Model {
     collision: Option<CollisionModel>,
     warnings: Vec<String>,
     graph_settings: GraphSettings,
-    graphs: [OnceLock<Graph>; 3],
+    /// Per goal kind: the graph with the obstacles, and the one without.
+    graphs: [[OnceLock<Graph>; 2]; 3],
 }
 
 impl Model {
-    fn graph(&self, kind: GoalKind) -> &Graph {
+    /// The graph for goals of `kind`, with the obstacle bounds or without.
+    fn graph(&self, kind: GoalKind, obstacles: bool) -> &Graph {
         let slot = match kind {
             GoalKind::Pose => 0,
             GoalKind::Position => 1,
             GoalKind::Aim => 2,
         };
-        self.graphs[slot]
-            .get_or_init(|| Graph::new(&self.chain, kind, &self.spheres, &self.graph_settings))
+        let spheres: &[Sphere] = if obstacles { &self.spheres } else { &[] };
+        self.graphs[slot][obstacles as usize]
+            .get_or_init(|| Graph::new(&self.chain, kind, spheres, &self.graph_settings))
     }
 }
 
@@ -362,13 +365,15 @@ impl Solver {
 
     /// The distance graph for goals of `kind` (built on first use).
     pub fn graph(&self, kind: GoalKind) -> &Graph {
-        self.model.graph(kind)
+        self.model.graph(kind, !self.model.spheres.is_empty())
     }
 
     /// Builds the graph for goals of `goal`'s kind now rather than on the
     /// first solve (so that a timed solve does not include it).
     pub fn prepare(&self, goal: &Goal) {
-        self.model.graph(GoalKind::of(goal));
+        let kind = GoalKind::of(goal);
+        self.model.graph(kind, false);
+        self.model.graph(kind, true);
     }
 
     /// Names a clearance: `link ↔ obstacle i` or `link ↔ link`.
@@ -474,7 +479,11 @@ impl Solver {
                 self.random_start(&model, &mut rng);
             }
             attempts += 1;
-            let (report, residual) = self.edm(&model, goal);
+            // Attempts alternate: the free-space graph first (cheap, and
+            // polish keeps the exact clearances), then the one with the
+            // obstacle bounds, which steers the points around obstacles.
+            let with_obstacles = attempts % 2 == 0 && !model.spheres.is_empty();
+            let (report, residual) = self.edm(&model, goal, with_obstacles);
             iterations += report.iterations;
             inner += report.inner_iterations;
             let polish = self.settings.polish.then(|| self.polish(&model, goal));
@@ -533,9 +542,9 @@ impl Solver {
     }
 
     /// One Riemannian solve from `self.q`, recovered into `self.q`.
-    fn edm(&mut self, model: &Model, goal: &Goal) -> (Report, f64) {
+    fn edm(&mut self, model: &Model, goal: &Goal, obstacles: bool) -> (Report, f64) {
         let chain = &model.chain;
-        let graph = model.graph(GoalKind::of(goal));
+        let graph = model.graph(GoalKind::of(goal), obstacles);
         let len = graph.len() * graph.dim;
         self.x.resize(len, 0.0);
         self.target.resize(len, 0.0);
