@@ -4,7 +4,7 @@ fn main() {
     let a: Vec<String> = std::env::args().collect();
     let chain = Chain::from_urdf_file(format!("../shared/robots/{}", a[1]), &a[2], &a[3]).unwrap();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-    let mut st = Settings::default(); if let Ok(h) = std::env::var("HANDOFF") { st.polish_handoff = h.parse().unwrap(); } if let Ok(h) = std::env::var("ELL") { st.graph.axis_length = Some(h.parse().unwrap()); } if let Ok(h) = std::env::var("STEPS") { st.polish_settings.max_steps = h.parse().unwrap(); }
+    let mut st = Settings::default(); if let Ok(h) = std::env::var("HANDOFF") { st.polish_handoff = h.parse().unwrap(); } if let Ok(h) = std::env::var("ELL") { st.graph.axis_length = Some(h.parse().unwrap()); } if let Ok(h) = std::env::var("KAPPA") { st.trust_region.cg_kappa = h.parse().unwrap(); } if let Ok(h) = std::env::var("INNER") { st.trust_region.max_inner = h.parse().unwrap(); } if let Ok(h) = std::env::var("R0") { st.trust_region.initial_radius = h.parse().unwrap(); } if let Ok(h) = std::env::var("MAXR") { st.trust_region.max_radius = h.parse().unwrap(); } if let Ok(h) = std::env::var("PROBE") { st.polish_probe = h.parse().unwrap(); } if let Ok(h) = std::env::var("PSTEPS") { st.polish_probe_steps = h.parse().unwrap(); } if let Ok(h) = std::env::var("STEPS") { st.polish_settings.max_steps = h.parse().unwrap(); }
     let mut s = Solver::new(chain.clone(), st);
     let (mut it, mut inner, mut t, mut att, mut pol) = (0, 0, 0.0, 0, 0);
     let n = 300;

@@ -49,6 +49,12 @@ pub struct Settings {
     /// With polish on, the Riemannian solve hands over once its cost (model
     /// units) is below this.
     pub polish_handoff: f64,
+    /// With polish on, try recovery and polish every this many trust-region
+    /// iterations, and stop the solve once that gives a precise answer
+    /// (0: only at the end).
+    pub polish_probe: usize,
+    /// Most steps of such a probe (closed-form steps only, no QP).
+    pub polish_probe_steps: usize,
     /// The polish step's settings (its margin is replaced by `margin`).
     pub polish_settings: PolishSettings,
     /// Collision geometry settings.
@@ -83,6 +89,8 @@ impl Default for Settings {
             max_cover_balls: 24,
             polish: true,
             polish_handoff: 3e-3,
+            polish_probe: 5,
+            polish_probe_steps: 20,
             polish_settings: PolishSettings::default(),
             collision: CollisionSettings::default(),
             margin: 0.0,
@@ -261,6 +269,8 @@ pub struct Solver {
     extra: Vec<Edge>,
     frames: Vec<Isometry3<f64>>,
     q: Vec<f64>,
+    q_start: Vec<f64>,
+    x_aligned: Vec<f64>,
     polisher: Polisher,
 }
 
@@ -344,6 +354,8 @@ impl Solver {
             extra: Vec::new(),
             frames: vec![Isometry3::identity(); n + 1],
             q: vec![0.0; n],
+            q_start: vec![0.0; n],
+            x_aligned: Vec::new(),
             polisher,
         }
     }
@@ -483,13 +495,11 @@ impl Solver {
             // polish keeps the exact clearances), then the one with the
             // obstacle bounds, which steers the points around obstacles.
             let with_obstacles = attempts % 2 == 0 && !model.spheres.is_empty();
-            let (report, residual) = self.edm(&model, goal, with_obstacles);
+            let (a, report) = self.attempt(&model, goal, with_obstacles);
             iterations += report.iterations;
             inner += report.inner_iterations;
-            let polish = self.settings.polish.then(|| self.polish(&model, goal));
-            let a = self.verify(&model, goal, Some(report), residual, polish);
             // With polish, keep trying until an answer is also precise.
-            let done = a.failures.none() && polish.is_none_or(|p| p.converged);
+            let done = a.failures.none() && a.polish.is_none_or(|p| p.converged);
             if best.as_ref().is_none_or(|(b, _)| a.key() < b.key()) {
                 best = Some((a, self.q.clone()));
             }
@@ -541,8 +551,11 @@ impl Solver {
         }
     }
 
-    /// One Riemannian solve from `self.q`, recovered into `self.q`.
-    fn edm(&mut self, model: &Model, goal: &Goal, obstacles: bool) -> (Report, f64) {
+    /// One attempt from `self.q`: the Riemannian solve, recovery, polish and
+    /// verification, the answer left in `self.q`. With polish on, the solve
+    /// runs in chunks of `polish_probe` iterations and hands over as soon as
+    /// the recovered angles polish to a precise, verified answer.
+    fn attempt(&mut self, model: &Model, goal: &Goal, obstacles: bool) -> (Attempt, Report) {
         let chain = &model.chain;
         let graph = model.graph(GoalKind::of(goal), obstacles);
         let len = graph.len() * graph.dim;
@@ -557,23 +570,79 @@ impl Solver {
         if anchors == Anchors::Free {
             graph.anchor_edges(&self.target, &mut self.extra);
         }
-        let cost = Cost {
-            graph,
-            extra: &self.extra,
-        };
+        self.q_start.clone_from(&self.q);
         let mut tr = self.settings.trust_region.clone();
-        if self.settings.polish {
+        let polish = self.settings.polish;
+        if polish {
             tr.cost_tolerance = tr.cost_tolerance.max(self.settings.polish_handoff);
         }
-        let report = riemannian::solve(&cost, anchors, &mut self.x, &mut self.ws, &tr);
-        if anchors == Anchors::Free {
-            recover::align_anchors(graph, &mut self.x, &self.target);
+        let budget = tr.max_iterations;
+        let chunk = if polish && self.settings.polish_probe > 0 {
+            self.settings.polish_probe
+        } else {
+            budget
+        };
+        let mut total: Option<Report> = None;
+        loop {
+            let used = total.map_or(0, |t| t.iterations);
+            tr.max_iterations = chunk.min(budget - used);
+            let cost = Cost {
+                graph,
+                extra: &self.extra,
+            };
+            let report = riemannian::solve(&cost, anchors, &mut self.x, &mut self.ws, &tr);
+            tr.initial_radius = report.radius;
+            let sum = match total {
+                Some(t) => Report {
+                    iterations: t.iterations + report.iterations,
+                    inner_iterations: t.inner_iterations + report.inner_iterations,
+                    ..report
+                },
+                None => report,
+            };
+            total = Some(sum);
+            let finished = report.stop != riemannian::Stop::Iterations || sum.iterations >= budget;
+            // Recover into a copy of the point set: with free anchors the
+            // alignment must not disturb the solve's own coordinates.
+            self.x_aligned.clone_from(&self.x);
+            if anchors == Anchors::Free {
+                recover::align_anchors(graph, &mut self.x_aligned, &self.target);
+            }
+            self.q.clone_from(&self.q_start);
+            let residual =
+                recover::recover(chain, graph, goal, &self.x_aligned, &mut self.q, &mut self.frames);
+            // The bounds hold up to the solver's tolerance; the answer must
+            // hold exactly (forward kinematics then judges the clamped angles).
+            chain.clamp(&mut self.q);
+            // A probe is a cheap polish (no QP, few steps); the last try is
+            // the full one.
+            if !finished && polish {
+                let saved = self.q.clone();
+                let p = self.probe(model, goal);
+                if p.converged {
+                    let a = self.verify(model, goal, Some(sum), residual, Some(p));
+                    if a.failures.none() {
+                        return (a, sum);
+                    }
+                }
+                self.q = saved;
+                continue;
+            }
+            let polished = polish.then(|| self.polish(model, goal));
+            let a = self.verify(model, goal, Some(sum), residual, polished);
+            return (a, sum);
         }
-        let residual = recover::recover(chain, graph, goal, &self.x, &mut self.q, &mut self.frames);
-        // The bounds hold up to the solver's tolerance; the answer must hold
-        // exactly (forward kinematics then judges the clamped angles).
-        chain.clamp(&mut self.q);
-        (report, residual)
+    }
+
+    /// A cheap polish of `self.q`: the closed-form steps only, at most
+    /// `polish_probe_steps` of them.
+    fn probe(&mut self, model: &Model, goal: &Goal) -> PolishReport {
+        let mut ps = self.settings.polish_settings.clone();
+        ps.margin = self.settings.margin;
+        ps.qp = crate::polish::QpMode::Never;
+        ps.max_steps = self.settings.polish_probe_steps;
+        let contacts = model.collision.as_ref().map(|c| c as &dyn ContactSource);
+        self.polisher.polish(&model.chain, goal, &mut self.q, contacts, &ps)
     }
 
     /// Polishes `self.q` towards `goal` with the QP.

@@ -110,6 +110,11 @@ pub enum QpMode {
     /// Always call clarabel, even when the closed form would do (to measure
     /// the two against each other).
     Always,
+    /// Never call clarabel: a damped step that leaves the box (limits and
+    /// trust region) is shortened into it, and polish stops where the
+    /// linearised clearances would be violated (a cheap probe, not the QP's
+    /// solution).
+    Never,
 }
 
 /// Settings of [`Polisher::polish`].
@@ -295,7 +300,21 @@ impl Polisher {
             self.set_bounds(chain, q, delta);
             self.set_contact_rows(chain, settings.margin);
 
-            let closed_form = self.damped_step(&err, lambda) && self.strictly_feasible();
+            let solved = self.damped_step(&err, lambda);
+            if settings.qp == QpMode::Never && solved && !self.strictly_feasible() {
+                // No QP: the damped step shortened into the box, provided the
+                // linearised clearances still hold.
+                self.shorten_into_box();
+                if !self.strictly_feasible() {
+                    break false;
+                }
+            }
+            let closed_form = solved && self.strictly_feasible();
+            if settings.qp == QpMode::Never && !closed_form {
+                lambda *= nu;
+                nu *= 2.0;
+                continue;
+            }
             if settings.qp == QpMode::Always || !closed_form {
                 qp_solves += 1;
                 if !self.solve_qp(&err, lambda) {
@@ -424,6 +443,19 @@ impl Polisher {
         let y = chol.solve(err);
         self.jac.tr_mul_to(&y, &mut self.step);
         self.step.iter().all(|s| s.is_finite())
+    }
+
+    /// Scales `self.step` down to lie strictly inside the box bounds.
+    fn shorten_into_box(&mut self) {
+        let mut alpha: f64 = 1.0;
+        for ((&s, &lo), &hi) in self.step.iter().zip(&self.lo).zip(&self.hi) {
+            if s > hi && s > 0.0 {
+                alpha = alpha.min(hi / s);
+            } else if s < lo && s < 0.0 {
+                alpha = alpha.min(lo / s);
+            }
+        }
+        self.step *= alpha * (1.0 - 1e-9);
     }
 
     /// Whether `self.step` satisfies every inequality strictly.

@@ -142,6 +142,8 @@ pub struct Report {
     pub inner_iterations: usize,
     /// Why it stopped.
     pub stop: Stop,
+    /// Final trust-region radius (to resume a solve where it stopped).
+    pub radius: f64,
 }
 
 /// Buffers of the solver, sized for one graph.
@@ -835,6 +837,7 @@ pub fn solve(
         iterations,
         inner_iterations: inner_total,
         stop,
+        radius,
     }
 }
 
