@@ -55,6 +55,9 @@ pub struct Settings {
     pub polish_probe: usize,
     /// Most steps of such a probe (closed-form steps only, no QP).
     pub polish_probe_steps: usize,
+    /// With probes, an attempt stops when a chunk of iterations leaves the
+    /// cost above this fraction of what it was (a local minimum).
+    pub stall_ratio: f64,
     /// The polish step's settings (its margin is replaced by `margin`).
     pub polish_settings: PolishSettings,
     /// Collision geometry settings.
@@ -91,6 +94,7 @@ impl Default for Settings {
             polish_handoff: 3e-3,
             polish_probe: 5,
             polish_probe_steps: 20,
+            stall_ratio: 0.9,
             polish_settings: PolishSettings::default(),
             collision: CollisionSettings::default(),
             margin: 0.0,
@@ -583,6 +587,7 @@ impl Solver {
             budget
         };
         let mut total: Option<Report> = None;
+        let mut last_cost = f64::INFINITY;
         loop {
             let used = total.map_or(0, |t| t.iterations);
             tr.max_iterations = chunk.min(budget - used);
@@ -601,7 +606,12 @@ impl Solver {
                 None => report,
             };
             total = Some(sum);
-            let finished = report.stop != riemannian::Stop::Iterations || sum.iterations >= budget;
+            // A chunk that hardly lowers the cost is a local minimum: give
+            // the budget to the next start instead.
+            let stalled = chunk < budget && report.cost > self.settings.stall_ratio * last_cost;
+            last_cost = report.cost;
+            let finished =
+                stalled || report.stop != riemannian::Stop::Iterations || sum.iterations >= budget;
             // Recover into a copy of the point set: with free anchors the
             // alignment must not disturb the solve's own coordinates.
             self.x_aligned.clone_from(&self.x);
