@@ -55,8 +55,9 @@ pub struct Settings {
     pub polish_probe: usize,
     /// Most steps of such a probe (closed-form steps only, no QP).
     pub polish_probe_steps: usize,
-    /// With probes, an attempt stops when a chunk of iterations leaves the
-    /// cost above this fraction of what it was (a local minimum).
+    /// With probes and more than one attempt, an attempt stops when a chunk
+    /// of iterations leaves the cost above this fraction of what it was (a
+    /// local minimum: the next start gets the budget).
     pub stall_ratio: f64,
     /// The polish step's settings (its margin is replaced by `margin`).
     pub polish_settings: PolishSettings,
@@ -608,7 +609,9 @@ impl Solver {
             total = Some(sum);
             // A chunk that hardly lowers the cost is a local minimum: give
             // the budget to the next start instead.
-            let stalled = chunk < budget && report.cost > self.settings.stall_ratio * last_cost;
+            let stalled = chunk < budget
+                && self.settings.max_attempts > 1
+                && report.cost > self.settings.stall_ratio * last_cost;
             last_cost = report.cost;
             let finished =
                 stalled || report.stop != riemannian::Stop::Iterations || sum.iterations >= budget;
