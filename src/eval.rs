@@ -123,6 +123,7 @@ pub fn paper_figures(robot: &str, limits: bool) -> Option<(f64, f64)> {
 
 /// Runs one row of the table: `trials` goals from forward kinematics of random
 /// configurations within limits, each solved from the zero configuration
+/// ([`Chain::neutral`]: a joint whose range excludes 0 starts mid-range)
 /// with `settings` (the paper's protocol: `max_attempts = 1`). Only the solve
 /// is timed (the graph of a row with random limits is rebuilt for every trial,
 /// before its clock starts).
@@ -130,7 +131,6 @@ pub fn run_row(spec: &RowSpec, trials: usize, seed: u64, settings: &Settings) ->
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut chain = spec.chain.clone();
     let mut solver = Solver::new(chain.clone(), settings.clone());
-    let zero = vec![0.0; chain.dof()];
     let mut times = Vec::with_capacity(trials);
     let (mut solved, mut iterations, mut attempts) = (0, 0, 0);
     let (mut max_pe, mut max_oe) = (0.0f64, 0.0f64);
@@ -145,7 +145,7 @@ pub fn run_row(spec: &RowSpec, trials: usize, seed: u64, settings: &Settings) ->
         let q = chain.random_config(&mut rng);
         let goal = goal_of(&chain, &q);
         solver.prepare(&goal);
-        let sol = solver.solve_from(&goal, &zero);
+        let sol = solver.solve_from(&goal, &chain.neutral());
         times.push(sol.time);
         iterations += sol.iterations;
         attempts += sol.attempts;

@@ -416,12 +416,12 @@ impl Solver {
         self.solve_from(goal, &start)
     }
 
-    /// The default first start for `goal`: the zero configuration with the
-    /// first joint turned so that the arm faces the goal (clamped into the
-    /// limits).
+    /// The default first start for `goal`: the [neutral](Chain::neutral)
+    /// configuration with the first joint turned so that the arm faces the
+    /// goal (clamped into the limits).
     pub fn start_for(&self, goal: &Goal) -> Vec<f64> {
         let chain = self.chain();
-        let mut q = vec![0.0; chain.dof()];
+        let mut q = chain.neutral();
         let joint = &chain.joints[0];
         let axis = joint.axis.into_inner();
         let tip = joint.origin.inverse() * Point3::from(chain.fk(&q).translation.vector);

@@ -541,6 +541,20 @@ impl Chain {
             .all(|(j, &t)| j.limits.is_none_or(|l| l.contains(t, tol)))
     }
 
+    /// The zero configuration, except that a joint whose range does not hold
+    /// 0 strictly inside it sits at the middle of its range (the Panda's
+    /// elbow, whose range ends at −0.07 rad, starts bent rather than on its
+    /// limit).
+    pub fn neutral(&self) -> Vec<f64> {
+        self.joints
+            .iter()
+            .map(|j| match j.limits {
+                Some(l) if !(l.lower < 0.0 && 0.0 < l.upper) => l.mid(),
+                _ => 0.0,
+            })
+            .collect()
+    }
+
     /// Clamps `q` into the joint limits.
     pub fn clamp(&self, q: &mut [f64]) {
         for (j, t) in self.joints.iter().zip(q.iter_mut()) {
