@@ -87,6 +87,10 @@ pub struct GraphSettings {
     /// parent point farthest from the axis. One unit against `None`: UR10 with
     /// random limits 65 → 70 % of goals, Panda and iiwa within one goal.
     pub limit_lever: Option<f64>,
+    /// Skip the search for an existing point pair opposite at the middle of a
+    /// joint's limits, so every revolute limit uses virtual points (a switch
+    /// for tests of the virtual-point path; off by default).
+    pub limit_virtual_only: bool,
 }
 
 impl Default for GraphSettings {
@@ -97,6 +101,7 @@ impl Default for GraphSettings {
             sample_spacing: 0.5,
             limit_weight: 0.1,
             limit_lever: Some(1.0),
+            limit_virtual_only: false,
         }
     }
 }
@@ -503,6 +508,7 @@ impl Graph {
                 lim.upper,
                 inv,
                 settings.limit_lever,
+                settings.limit_virtual_only,
             );
         }
 
@@ -651,6 +657,7 @@ fn limit_revolute(
     hi: f64,
     inv: f64,
     lever: Option<f64>,
+    virtual_only: bool,
 ) {
     let joint = &chain.joints[j];
     let frame = Isometry3::from_parts(
@@ -674,7 +681,7 @@ fn limit_revolute(
     let child = b.bodies[j + 1].clone();
     let min_r = 1e-3;
     // An existing pair opposite at mid needs no new point.
-    for &(ia, a) in &parent {
+    for &(ia, a) in parent.iter().filter(|_| !virtual_only) {
         let pa = perp(a);
         if pa.norm() < min_r {
             continue;
@@ -702,13 +709,17 @@ fn limit_revolute(
     let (aref, a) = match best {
         Some((i, a, r)) if r >= 0.1 && lever.is_none() => (Ref::Real(i), a),
         _ => {
-            // A unit vector normal to the axis, in the joint frame.
-            let n = if axis.x.abs() < 0.9 {
-                Vector3::x()
-            } else {
-                Vector3::y()
+            // A unit vector normal to the axis, in the joint frame: towards
+            // the parent point farthest from the axis, so that the virtual
+            // point stays in the span of the body's own points (a point off a
+            // flat body's plane costs it an extra frame point and a chirality
+            // term), else along a coordinate axis.
+            let n = match best {
+                Some((_, a, r)) if r >= min_r => perp(a),
+                _ if axis.x.abs() < 0.9 => perp(Vector3::x()),
+                _ => perp(Vector3::y()),
             };
-            let a = perp(n).normalize() * lever.unwrap_or(1.0);
+            let a = n.normalize() * lever.unwrap_or(1.0);
             let local = frame * nalgebra::Point3::from(a);
             let local = b.flat(local.coords);
             b.virtuals[j].push(local);
