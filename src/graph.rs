@@ -500,16 +500,7 @@ impl Graph {
                 }
                 continue;
             }
-            limit_revolute(
-                &mut b,
-                chain,
-                j,
-                lim.mid(),
-                lim.upper,
-                inv,
-                settings.limit_lever,
-                settings.limit_virtual_only,
-            );
+            limit_revolute(&mut b, chain, j, lim.mid(), lim.upper, inv, settings);
         }
 
         // Obstacles: anchors, and bounds on points along each link's capsules.
@@ -656,9 +647,9 @@ fn limit_revolute(
     mid: f64,
     hi: f64,
     inv: f64,
-    lever: Option<f64>,
-    virtual_only: bool,
+    settings: &GraphSettings,
 ) {
+    let (lever, virtual_only) = (settings.limit_lever, settings.limit_virtual_only);
     let joint = &chain.joints[j];
     let frame = Isometry3::from_parts(
         nalgebra::Translation3::from(joint.origin.translation.vector * inv),
