@@ -67,6 +67,12 @@ fn cases() -> Vec<Case> {
             center: Point3::new(-2.0, 4.0, 0.0),
             radius: 0.7,
         },
+        // Over the base: the first link's points near the base are always
+        // within its bound, so an obstacle term is active without ../shared.
+        Sphere {
+            center: Point3::new(0.3, 0.0, 0.0),
+            radius: 0.5,
+        },
     ];
     v.push(case("planar-10", planar.clone(), GoalKind::Pose, &s));
     v.push(case("planar-10", planar, GoalKind::Position, &[]));

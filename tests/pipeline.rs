@@ -45,7 +45,9 @@ fn explicit_goals_of_bundled_scenes_are_solved_or_provably_unreachable() {
         if scene.goals.is_empty() {
             continue;
         }
-        let settings = eval::scene_settings(&scene, &Settings::default());
+        // Attempts only, no clock: the outcome must not depend on the load.
+        let mut settings = eval::scene_settings(&scene, &Settings::default());
+        settings.time_budget = None;
         let solver = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, settings);
         let sols = solve_all(&solver, &scene.goals, 1);
         for (goal, sol) in scene.goals.iter().zip(&sols) {
@@ -66,7 +68,8 @@ fn random_goals_of_bundled_scenes_are_solved_and_verified() {
     for path in bundled() {
         let scene = Scene::load(&path).unwrap();
         let Some(rg) = scene.random_goals else { continue };
-        let settings = eval::scene_settings(&scene, &Settings::default());
+        let mut settings = eval::scene_settings(&scene, &Settings::default());
+        settings.time_budget = None;
         let mut solver = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, settings);
         let goals = eval::random_goals(&mut solver, 10, rg.seed, 200_000);
         if scene.name == "panda-octahedron" {
@@ -88,8 +91,7 @@ fn random_goals_of_bundled_scenes_are_solved_and_verified() {
 #[test]
 fn same_seed_same_answers_single_or_multi_threaded() {
     let scene = Scene::load("scenes/ur10-octahedron.toml").unwrap();
-    let settings = eval::scene_settings(&scene, &Settings { time_budget: None, ..Settings::default() });
-    let mut settings = settings;
+    let mut settings = eval::scene_settings(&scene, &Settings::default());
     settings.time_budget = None;
     let mut solver = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, settings);
     let goals = eval::random_goals(&mut solver, 12, 3, 100_000);
