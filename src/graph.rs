@@ -247,6 +247,10 @@ struct Builder {
 
 const SAME: f64 = 1e-9;
 
+/// Distance (model units) below which points count as lying in the span of
+/// a body's frame.
+const FRAME_TOL: f64 = 1e-3;
+
 impl Builder {
     fn flat(&self, v: Vector3<f64>) -> Vector3<f64> {
         if self.dim == 2 {
@@ -700,19 +704,35 @@ fn limit_revolute(
     let (aref, a) = match best {
         Some((i, a, r)) if r >= 0.1 && lever.is_none() => (Ref::Real(i), a),
         _ => {
-            // A unit vector normal to the axis, in the joint frame: towards
-            // the parent point farthest from the axis, so that the virtual
-            // point stays in the span of the body's own points (a point off a
-            // flat body's plane costs it an extra frame point and a chirality
-            // term), else along a coordinate axis.
-            let n = match best {
-                Some((_, a, r)) if r >= min_r => perp(a),
-                _ if axis.x.abs() < 0.9 => perp(Vector3::x()),
-                _ => perp(Vector3::y()),
+            // A unit vector normal to the axis, in the joint frame, along a
+            // coordinate axis; where that would put the point (or its child
+            // partner) a hair off a flat body's plane — too close to carry
+            // a frame point, too far to be exact through the plane —
+            // towards the parent point farthest from the axis instead, which
+            // keeps it in the plane. (Always towards the farthest point
+            // measured worse: Panda 78.7 → 69.7 %, UR10 with random limits
+            // 75.3 → 74.0 %, one attempt, 300 trials.)
+            let lever = lever.unwrap_or(1.0);
+            let place = |n: Vector3<f64>| {
+                let a = n.normalize() * lever;
+                let c = turn(-mid) * (axis * axis.dot(&a) - perp(a));
+                (a, b.flat((frame * nalgebra::Point3::from(a)).coords), b.flat(c))
             };
-            let a = n.normalize() * lever.unwrap_or(1.0);
-            let local = frame * nalgebra::Point3::from(a);
-            let local = b.flat(local.coords);
+            let coordinate = if axis.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+            let mut chosen = place(perp(coordinate));
+            let marginal = |body: usize, p: &Vector3<f64>| {
+                let locals: Vec<Vector3<f64>> = b.bodies[body].iter().map(|m| m.1).collect();
+                let span: Vec<Vector3<f64>> =
+                    frame_of(&locals, b.dim, FRAME_TOL).iter().map(|&k| locals[k]).collect();
+                let off = if span.is_empty() { 0.0 } else { off_span(p, &span).norm() };
+                off > 1e-12 && off <= FRAME_TOL
+            };
+            if let Some((_, far, _)) = best.filter(|x| x.2 >= min_r) {
+                if marginal(j, &chosen.1) || marginal(j + 1, &chosen.2) {
+                    chosen = place(perp(far));
+                }
+            }
+            let (a, local, _) = chosen;
             b.virtuals[j].push(local);
             (Ref::Virtual(j, local), a)
         }
@@ -761,7 +781,7 @@ fn finish(
     limit_weight: f64,
 ) -> Graph {
     let dim = b.dim;
-    let tol = 1e-3;
+    let tol = FRAME_TOL;
     let mut edges = Vec::new();
     let mut seen = std::collections::HashSet::new();
     let mut chirals = Vec::new();

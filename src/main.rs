@@ -47,7 +47,7 @@ struct TableArgs {
     robots: PathBuf,
     /// `paper`: the paper's protocol (one attempt from the zero
     /// configuration). `free-space`: twelve real arms from `--robots` with
-    /// the default pipeline (polish and restarts).
+    /// the default pipeline (polish, up to 50 attempts).
     #[arg(long, default_value = "paper")]
     suite: Suite,
     #[command(flatten)]
@@ -189,7 +189,7 @@ fn table(a: TableArgs) -> edmik::Result<ExitCode> {
         }
         Suite::FreeSpace => {
             if a.pipeline.attempts.is_none() {
-                settings.max_attempts = 20;
+                settings.max_attempts = 50;
             }
             eval::free_space_rows(&a.robots)?
         }
