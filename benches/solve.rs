@@ -18,7 +18,9 @@ use std::time::Duration;
 /// Goals from forward kinematics of random configurations within limits.
 fn goals(chain: &Chain, n: usize, seed: u64) -> Vec<Goal> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    (0..n).map(|_| goal_of(chain, &chain.random_config(&mut rng))).collect()
+    (0..n)
+        .map(|_| goal_of(chain, &chain.random_config(&mut rng)))
+        .collect()
 }
 
 fn with_limits(mut chain: Chain, seed: u64) -> Chain {
@@ -61,7 +63,9 @@ fn rows() -> Vec<(String, Chain)> {
 
 fn solve_rows(c: &mut Criterion) {
     let mut group = c.benchmark_group("solve");
-    group.sample_size(10).measurement_time(Duration::from_secs(3));
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(3));
     for (name, chain) in rows() {
         let goals = goals(&chain, 32, 1);
         let mut solver = Solver::new(chain, Settings::default());
@@ -101,7 +105,14 @@ fn kinematics(c: &mut Criterion) {
         ("spherical-100", Chain::spherical(100)),
     ] {
         c.bench_function(&format!("graph/{name}"), |b| {
-            b.iter(|| black_box(Graph::new(&chain, GoalKind::Pose, &[], &GraphSettings::default())))
+            b.iter(|| {
+                black_box(Graph::new(
+                    &chain,
+                    GoalKind::Pose,
+                    &[],
+                    &GraphSettings::default(),
+                ))
+            })
         });
     }
 }
@@ -118,10 +129,15 @@ fn per_iteration(c: &mut Criterion) {
         let mut frames = vec![edmik::nalgebra::Isometry3::identity(); chain.dof() + 1];
         let mut x = vec![0.0; graph.len() * graph.dim];
         graph.points_at(&chain, &q, &mut frames, &mut x);
-        let xi: Vec<f64> = (0..x.len()).map(|i| ((i * 37) % 11) as f64 * 0.01).collect();
+        let xi: Vec<f64> = (0..x.len())
+            .map(|i| ((i * 37) % 11) as f64 * 0.01)
+            .collect();
         let mut g = vec![0.0; x.len()];
         let mut h = vec![0.0; x.len()];
-        let cost = Cost { graph: &graph, extra: &[] };
+        let cost = Cost {
+            graph: &graph,
+            extra: &[],
+        };
         let terms = graph.edges.len() + graph.bounds.len();
         group.throughput(Throughput::Elements(terms as u64));
         group.bench_function(BenchmarkId::new("cost_grad/planar", n), |b| {

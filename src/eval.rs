@@ -185,7 +185,12 @@ pub fn free_space_rows(robots_dir: &Path) -> crate::Result<(Vec<RowSpec>, Vec<St
         ("panda", "panda.urdf", "panda_link0", "panda_link8"),
         ("iiwa14", "iiwa14.urdf", "base_link", "tool0"),
         ("iiwa7", "iiwa7.urdf", "lbr_iiwa_link_0", "lbr_iiwa_link_7"),
-        ("jaco2", "kinova_jaco2.urdf", "base", "j2s6s200_end_effector"),
+        (
+            "jaco2",
+            "kinova_jaco2.urdf",
+            "base",
+            "j2s6s200_end_effector",
+        ),
         ("irb140", "abb_irb140.urdf", "base_link", "tool0"),
         ("kr16", "kuka_kr16_2.urdf", "base_link", "tool0"),
         ("kr120", "kuka_kr120r2500pro.urdf", "base_link", "tool0"),
@@ -213,7 +218,10 @@ pub fn free_space_rows(robots_dir: &Path) -> crate::Result<(Vec<RowSpec>, Vec<St
 
 /// The rows of the table: the paper's ten, then the extra rows whose URDFs
 /// are found in `robots_dir` (a note for each one that is not).
-pub fn table_rows(ur10: &Path, robots_dir: Option<&Path>) -> crate::Result<(Vec<RowSpec>, Vec<String>)> {
+pub fn table_rows(
+    ur10: &Path,
+    robots_dir: Option<&Path>,
+) -> crate::Result<(Vec<RowSpec>, Vec<String>)> {
     let mut rows = Vec::new();
     let mut notes = Vec::new();
     let ur10 = Chain::from_urdf_file(ur10, "world", "ee_link")?;
@@ -257,7 +265,9 @@ pub fn table_rows(ur10: &Path, robots_dir: Option<&Path>) -> crate::Result<(Vec<
             }),
             None => notes.push(format!(
                 "extra row {name} skipped: {file} not found in {}",
-                robots_dir.map_or("(no robots folder)".to_string(), |d| d.display().to_string())
+                robots_dir.map_or("(no robots folder)".to_string(), |d| d
+                    .display()
+                    .to_string())
             )),
         }
     }
@@ -377,7 +387,11 @@ pub fn solve_all(solver: &Solver, goals: &[Goal], threads: usize) -> Vec<crate::
     };
     if threads <= 1 {
         let mut s = solver.clone();
-        return goals.iter().enumerate().map(|ig| work(&mut s, ig)).collect();
+        return goals
+            .iter()
+            .enumerate()
+            .map(|ig| work(&mut s, ig))
+            .collect();
     }
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build();
     match pool {
@@ -418,7 +432,8 @@ pub fn run_scene(
     ablation: bool,
 ) -> Result<SceneRun, String> {
     let settings = scene_settings(scene, base);
-    let mut solver = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, settings.clone());
+    let mut solver =
+        Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, settings.clone());
     let mut warnings = solver.warnings().to_vec();
     let goals = if !scene.goals.is_empty() {
         scene.goals.clone()
@@ -454,11 +469,13 @@ pub fn run_scene(
     for s in &sols {
         *statuses.entry(s.status.as_str().to_string()).or_insert(0) += 1;
     }
-    let solved: Vec<&crate::ik::Solution> = sols.iter().filter(|s| s.status == Status::Solved).collect();
+    let solved: Vec<&crate::ik::Solution> =
+        sols.iter().filter(|s| s.status == Status::Solved).collect();
     let ablation = ablation.then(|| {
         let mut one = settings.clone();
         one.max_attempts = 1;
-        let with_polish = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, one.clone());
+        let with_polish =
+            Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, one.clone());
         one.polish = false;
         let edm = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, one);
         Ablation {
@@ -478,12 +495,16 @@ pub fn run_scene(
         p95_ms: main.p95_ms,
         statuses,
         max_position_error: solved.iter().map(|s| s.position_error).fold(0.0, f64::max),
-        max_orientation_error: solved.iter().map(|s| s.orientation_error).fold(0.0, f64::max),
+        max_orientation_error: solved
+            .iter()
+            .map(|s| s.orientation_error)
+            .fold(0.0, f64::max),
         min_clearance: solved
             .iter()
             .filter_map(|s| s.clearance.map(|c| c.distance))
             .reduce(f64::min),
-        mean_attempts: sols.iter().map(|s| s.attempts as f64).sum::<f64>() / sols.len().max(1) as f64,
+        mean_attempts: sols.iter().map(|s| s.attempts as f64).sum::<f64>()
+            / sols.len().max(1) as f64,
         ablation,
         warnings,
     })

@@ -716,15 +716,29 @@ fn limit_revolute(
             let place = |n: Vector3<f64>| {
                 let a = n.normalize() * lever;
                 let c = turn(-mid) * (axis * axis.dot(&a) - perp(a));
-                (a, b.flat((frame * nalgebra::Point3::from(a)).coords), b.flat(c))
+                (
+                    a,
+                    b.flat((frame * nalgebra::Point3::from(a)).coords),
+                    b.flat(c),
+                )
             };
-            let coordinate = if axis.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+            let coordinate = if axis.x.abs() < 0.9 {
+                Vector3::x()
+            } else {
+                Vector3::y()
+            };
             let mut chosen = place(perp(coordinate));
             let marginal = |body: usize, p: &Vector3<f64>| {
                 let locals: Vec<Vector3<f64>> = b.bodies[body].iter().map(|m| m.1).collect();
-                let span: Vec<Vector3<f64>> =
-                    frame_of(&locals, b.dim, FRAME_TOL).iter().map(|&k| locals[k]).collect();
-                let off = if span.is_empty() { 0.0 } else { off_span(p, &span).norm() };
+                let span: Vec<Vector3<f64>> = frame_of(&locals, b.dim, FRAME_TOL)
+                    .iter()
+                    .map(|&k| locals[k])
+                    .collect();
+                let off = if span.is_empty() {
+                    0.0
+                } else {
+                    off_span(p, &span).norm()
+                };
                 off > 1e-12 && off <= FRAME_TOL
             };
             if let Some((_, far, _)) = best.filter(|x| x.2 >= min_r) {

@@ -622,8 +622,14 @@ impl Solver {
                 recover::align_anchors(graph, &mut self.x_aligned, &self.target);
             }
             self.q.clone_from(&self.q_start);
-            let residual =
-                recover::recover(chain, graph, goal, &self.x_aligned, &mut self.q, &mut self.frames);
+            let residual = recover::recover(
+                chain,
+                graph,
+                goal,
+                &self.x_aligned,
+                &mut self.q,
+                &mut self.frames,
+            );
             // The bounds hold up to the solver's tolerance; the answer must
             // hold exactly (forward kinematics then judges the clamped angles).
             chain.clamp(&mut self.q);
@@ -655,7 +661,8 @@ impl Solver {
         ps.qp = crate::polish::QpMode::Never;
         ps.max_steps = self.settings.polish_probe_steps;
         let contacts = model.collision.as_ref().map(|c| c as &dyn ContactSource);
-        self.polisher.polish(&model.chain, goal, &mut self.q, contacts, &ps)
+        self.polisher
+            .polish(&model.chain, goal, &mut self.q, contacts, &ps)
     }
 
     /// Polishes `self.q` towards `goal` with the QP.
@@ -663,7 +670,8 @@ impl Solver {
         let mut ps = self.settings.polish_settings.clone();
         ps.margin = self.settings.margin;
         let contacts = model.collision.as_ref().map(|c| c as &dyn ContactSource);
-        self.polisher.polish(&model.chain, goal, &mut self.q, contacts, &ps)
+        self.polisher
+            .polish(&model.chain, goal, &mut self.q, contacts, &ps)
     }
 
     /// Checks `self.q` by forward kinematics, limits and parry.
@@ -678,14 +686,18 @@ impl Solver {
         let chain = &model.chain;
         chain.body_frames(&self.q, &mut self.frames);
         let (pe, oe) = goal.errors(&chain.tip_pose(&self.frames));
-        let clearance = model.collision.as_ref().and_then(|c| c.clearance(chain, &self.frames));
+        let clearance = model
+            .collision
+            .as_ref()
+            .and_then(|c| c.clearance(chain, &self.frames));
         // NaN fails every check.
         let above = |x: f64, tol: f64| x.is_nan() || x > tol;
         let failures = Failures {
             position: above(pe, self.settings.position_tolerance),
             orientation: above(oe, self.settings.orientation_tolerance),
             limits: !chain.within_limits(&self.q, self.settings.limit_tolerance),
-            collision: clearance.is_some_and(|c| c.distance.is_nan() || c.distance < self.settings.margin),
+            collision: clearance
+                .is_some_and(|c| c.distance.is_nan() || c.distance < self.settings.margin),
         };
         Attempt {
             failures,

@@ -1,21 +1,21 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 
+pub mod collision;
 pub mod error;
+pub mod eval;
+pub mod graph;
+pub mod ik;
+pub mod polish;
+pub mod recover;
+pub mod riemannian;
 pub mod robot;
 pub mod scene;
-pub mod graph;
-pub mod riemannian;
-pub mod recover;
-pub mod collision;
-pub mod polish;
-pub mod ik;
-pub mod eval;
 
-pub use error::{Error, Result};
-pub use robot::{Chain, ChainKind, Collider, Joint, Limits, Link, Shape};
-pub use scene::{Goal, Obstacle, RandomGoals, Scene, SceneOptions, load_any, load_reference};
 pub use collision::{Clearance, CollisionModel, CollisionSettings};
-pub use polish::{PolishSettings, Polisher};
+pub use error::{Error, Result};
 pub use ik::{Settings, Solution, Solver, Status};
 pub use nalgebra;
+pub use polish::{PolishSettings, Polisher};
+pub use robot::{Chain, ChainKind, Collider, Joint, Limits, Link, Shape};
+pub use scene::{Goal, Obstacle, RandomGoals, Scene, SceneOptions, load_any, load_reference};

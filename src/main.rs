@@ -11,7 +11,11 @@ use edmik::{Chain, Goal, Solver};
 use serde_json::json;
 
 #[derive(Parser)]
-#[command(name = "edmik", version, about = "Collision-free inverse kinematics as low-rank EDM completion")]
+#[command(
+    name = "edmik",
+    version,
+    about = "Collision-free inverse kinematics as low-rank EDM completion"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -119,7 +123,12 @@ struct SolveArgs {
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     position: Option<Vec<f64>>,
     /// Goal orientation as a quaternion x,y,z,w.
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true, conflicts_with = "rpy")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_negative_numbers = true,
+        conflicts_with = "rpy"
+    )]
     quaternion: Option<Vec<f64>>,
     /// Goal orientation as roll,pitch,yaw (fixed axes, radians).
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
@@ -204,7 +213,16 @@ fn table(a: TableArgs) -> edmik::Result<ExitCode> {
     if !a.json {
         println!(
             "{:<16} {:>7} {:>9} {:>9} {:>9} {:>9} {:>8} {:>9} {:>8} {:>10}",
-            "robot", "trials", "success%", "mean ms", "median", "p95", "paper%", "paper ms", "attempts", "max err m"
+            "robot",
+            "trials",
+            "success%",
+            "mean ms",
+            "median",
+            "p95",
+            "paper%",
+            "paper ms",
+            "attempts",
+            "max err m"
         );
     }
     for (i, spec) in specs.iter().enumerate() {
@@ -235,19 +253,23 @@ fn table(a: TableArgs) -> edmik::Result<ExitCode> {
     if a.json {
         println!("{}", json!({ "rows": rows, "notes": notes }));
     } else {
-        println!("* random symmetric joint limits (≥ 0.2 rad about 0); (extra) = the robot's own URDF limits");
+        println!(
+            "* random symmetric joint limits (≥ 0.2 rad about 0); (extra) = the robot's own URDF limits"
+        );
     }
     Ok(ExitCode::SUCCESS)
 }
 
 fn goal_from_args(chain: &Chain, a: &SolveArgs) -> edmik::Result<Goal> {
     let Some(p) = &a.position else {
-        return Err(edmik::Error::Invalid("a goal needs --position x,y,z".into()));
+        return Err(edmik::Error::Invalid(
+            "a goal needs --position x,y,z".into(),
+        ));
     };
     let count = |name: &str, v: &Option<Vec<f64>>, n: usize| match v {
-        Some(v) if v.len() != n || v.iter().any(|x| !x.is_finite()) => Err(edmik::Error::Invalid(format!(
-            "--{name} takes {n} finite comma-separated numbers, got {v:?}"
-        ))),
+        Some(v) if v.len() != n || v.iter().any(|x| !x.is_finite()) => Err(edmik::Error::Invalid(
+            format!("--{name} takes {n} finite comma-separated numbers, got {v:?}"),
+        )),
         _ => Ok(()),
     };
     count("position", &a.position, 3)?;
@@ -258,7 +280,9 @@ fn goal_from_args(chain: &Chain, a: &SolveArgs) -> edmik::Result<Goal> {
         (Some(q), _) => {
             let quat = edmik::nalgebra::Quaternion::new(q[3], q[0], q[1], q[2]);
             if quat.norm().is_nan() || quat.norm() <= 1e-12 {
-                return Err(edmik::Error::Invalid("--quaternion must not be zero".into()));
+                return Err(edmik::Error::Invalid(
+                    "--quaternion must not be zero".into(),
+                ));
             }
             Some(UnitQuaternion::from_quaternion(quat))
         }
@@ -270,7 +294,10 @@ fn goal_from_args(chain: &Chain, a: &SolveArgs) -> edmik::Result<Goal> {
             position,
             direction: edmik::nalgebra::Unit::new_normalize(r * edmik::nalgebra::Vector3::z()),
         },
-        Some(r) => Goal::Pose(Isometry3::from_parts(Translation3::from(position.coords), r)),
+        Some(r) => Goal::Pose(Isometry3::from_parts(
+            Translation3::from(position.coords),
+            r,
+        )),
         None => Goal::Position(position),
     })
 }
@@ -317,12 +344,20 @@ fn print_solution(solver: &Solver, label: &str, sol: &Solution) {
         sol.position_error, sol.orientation_error
     );
     if let Some(c) = sol.clearance {
-        println!("  min clearance {:+.4} m ({})", c.distance, solver.describe(&c));
+        println!(
+            "  min clearance {:+.4} m ({})",
+            c.distance,
+            solver.describe(&c)
+        );
     }
     println!(
         "  {} attempt(s){}, {} iterations, {:.3} ms",
         sol.attempts,
-        if sol.warm { " (warm start: polish only)" } else { "" },
+        if sol.warm {
+            " (warm start: polish only)"
+        } else {
+            ""
+        },
         sol.iterations,
         sol.time.as_secs_f64() * 1e3
     );
@@ -339,14 +374,17 @@ fn solve(a: SolveArgs) -> edmik::Result<ExitCode> {
     let chain = match (&a.urdf, &a.builtin) {
         (Some(u), _) => {
             let (Some(b), Some(t)) = (&a.base, &a.tip) else {
-                return Err(edmik::Error::Invalid("--urdf needs --base and --tip".into()));
+                return Err(edmik::Error::Invalid(
+                    "--urdf needs --base and --tip".into(),
+                ));
             };
             Chain::from_urdf_file(u, b, t)?
         }
         (None, Some(b)) => Chain::builtin_by_name(b)?,
         (None, None) => {
             return Err(edmik::Error::Invalid(
-                "give a scene file, or --urdf FILE --base LINK --tip LINK, or --builtin NAME".into(),
+                "give a scene file, or --urdf FILE --base LINK --tip LINK, or --builtin NAME"
+                    .into(),
             ));
         }
     };
@@ -393,12 +431,19 @@ fn solve_scenes(path: &Path, a: &SolveArgs) -> edmik::Result<ExitCode> {
             scene.goals.clone()
         };
         if !a.json {
-            println!("scene {} ({}): {} goal(s)", scene.name, scene.chain.name, goals.len());
+            println!(
+                "scene {} ({}): {} goal(s)",
+                scene.name,
+                scene.chain.name,
+                goals.len()
+            );
             for w in solver.warnings() {
                 println!("  warning: {w}");
             }
             if goals.is_empty() {
-                println!("  no goals: no collision-free configuration found to draw random goals from");
+                println!(
+                    "  no goals: no collision-free configuration found to draw random goals from"
+                );
             }
         }
         let mut sols = Vec::new();
@@ -439,7 +484,16 @@ fn batch(a: BatchArgs) -> edmik::Result<ExitCode> {
     if !a.json {
         println!(
             "{:<28} {:<14} {:>5} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}",
-            "scene", "robot", "goals", "success%", "free%", "mean ms", "median", "p95", "EDM%", "+polish%"
+            "scene",
+            "robot",
+            "goals",
+            "success%",
+            "free%",
+            "mean ms",
+            "median",
+            "p95",
+            "EDM%",
+            "+polish%"
         );
     }
     for path in &a.scenes {
@@ -492,5 +546,9 @@ fn batch(a: BatchArgs) -> edmik::Result<ExitCode> {
     if a.json {
         println!("{}", json!({ "scenes": runs, "errors": errors }));
     }
-    Ok(if errors.is_empty() { ExitCode::SUCCESS } else { ExitCode::from(2) })
+    Ok(if errors.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(2)
+    })
 }

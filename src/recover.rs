@@ -33,7 +33,11 @@ pub fn align_anchors(graph: &Graph, x: &mut [f64], target: &[f64]) {
     }
     let m = anchors.len() as f64;
     let cs = anchors.iter().map(|&i| get(x, i)).sum::<Vector3<f64>>() / m;
-    let ct = anchors.iter().map(|&i| get(target, i)).sum::<Vector3<f64>>() / m;
+    let ct = anchors
+        .iter()
+        .map(|&i| get(target, i))
+        .sum::<Vector3<f64>>()
+        / m;
     let r = if k == 2 {
         // In the plane the best rotation has a closed form.
         let (mut c, mut s) = (0.0, 0.0);
@@ -53,7 +57,8 @@ pub fn align_anchors(graph: &Graph, x: &mut [f64], target: &[f64]) {
                 s2 += a.x * b.y - a.y * b.x;
             }
             if c2.hypot(s2) > c.hypot(s) {
-                nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), s2.atan2(c2)).matrix() * flip
+                nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), s2.atan2(c2)).matrix()
+                    * flip
             } else {
                 rot
             }
@@ -137,10 +142,15 @@ pub fn recover(
             worst = worst.max((len - 1.0).abs());
             let d = if len > 0.0 { v / len } else { Vector3::z() };
             let beta = d.z.clamp(-1.0, 1.0).acos();
-            let alpha = if beta.sin().abs() < 1e-12 { q[2 * j] } else { d.y.atan2(d.x) };
+            let alpha = if beta.sin().abs() < 1e-12 {
+                q[2 * j]
+            } else {
+                d.y.atan2(d.x)
+            };
             q[2 * j] = unwrap(alpha, q[2 * j], chain.joints[2 * j].limits);
             q[2 * j + 1] = beta;
-            frames[2 * j + 1] = t * UnitQuaternion::from_axis_angle(&chain.joints[2 * j].axis, q[2 * j]);
+            frames[2 * j + 1] =
+                t * UnitQuaternion::from_axis_angle(&chain.joints[2 * j].axis, q[2 * j]);
             frames[2 * j + 2] = frames[2 * j + 1]
                 * chain.joints[2 * j + 1].origin
                 * UnitQuaternion::from_axis_angle(&chain.joints[2 * j + 1].axis, beta);
@@ -169,7 +179,9 @@ pub fn recover(
                 Goal::Pose(g) => {
                     for e in [Vector3::zeros(), Vector3::x(), Vector3::y(), Vector3::z()] {
                         let c = (tip * Point3::from(e * ell)).coords;
-                        let v = t.inverse_transform_point(&(g * Point3::from(e * ell))).coords;
+                        let v = t
+                            .inverse_transform_point(&(g * Point3::from(e * ell)))
+                            .coords;
                         pairs.push((c, v));
                     }
                 }
@@ -180,7 +192,10 @@ pub fn recover(
                     position,
                     direction,
                 } => {
-                    pairs.push((tip.translation.vector, t.inverse_transform_point(position).coords));
+                    pairs.push((
+                        tip.translation.vector,
+                        t.inverse_transform_point(position).coords,
+                    ));
                     let c = (tip * Point3::from(Vector3::z() * ell)).coords;
                     let p = position + direction.into_inner() * ell;
                     pairs.push((c, t.inverse_transform_point(&p).coords));
@@ -194,7 +209,11 @@ pub fn recover(
             a += cp.dot(&vp);
             b += axis.dot(&cp.cross(&vp));
         }
-        let theta = if a.hypot(b) > 1e-12 * s * s { b.atan2(a) } else { q[j] };
+        let theta = if a.hypot(b) > 1e-12 * s * s {
+            b.atan2(a)
+        } else {
+            q[j]
+        };
         q[j] = unwrap(theta, q[j], joint.limits);
         let turn = UnitQuaternion::from_axis_angle(&joint.axis, q[j]);
         if members > 0 {

@@ -361,7 +361,12 @@ impl Chain {
                 limits: None,
             })
             .collect();
-        Chain::builtin(format!("planar-{n}"), joints, Isometry3::translation(1.0, 0.0, 0.0), ChainKind::Planar)
+        Chain::builtin(
+            format!("planar-{n}"),
+            joints,
+            Isometry3::translation(1.0, 0.0, 0.0),
+            ChainKind::Planar,
+        )
     }
 
     /// `spherical-N`: `n` 2-DOF joints (about z, then about y, at one point),
@@ -386,7 +391,12 @@ impl Chain {
                 limits: None,
             });
         }
-        Chain::builtin(format!("spherical-{n}"), joints, Isometry3::translation(0.0, 0.0, 1.0), ChainKind::Spherical)
+        Chain::builtin(
+            format!("spherical-{n}"),
+            joints,
+            Isometry3::translation(0.0, 0.0, 1.0),
+            ChainKind::Spherical,
+        )
     }
 
     /// A built-in chain by name: `planar-N` or `spherical-N`.
@@ -442,7 +452,11 @@ impl Chain {
     /// limits: every joint of an arm or planar chain, the bending (y) joints of
     /// a spherical chain. `w` has one entry per such joint.
     pub fn set_symmetric_limits(&mut self, w: &[f64]) {
-        let step = if self.kind == ChainKind::Spherical { 2 } else { 1 };
+        let step = if self.kind == ChainKind::Spherical {
+            2
+        } else {
+            1
+        };
         let first = step - 1;
         for (j, &wi) in self.joints.iter_mut().skip(first).step_by(step).zip(w) {
             j.limits = Some(Limits {
@@ -519,7 +533,12 @@ impl Chain {
     /// Geometric Jacobian of the tip (6 × dof), written into `out`.
     pub fn tip_jacobian_into(&self, frames: &[Isometry3<f64>], out: &mut Matrix6xX<f64>) {
         let tip = self.tip_pose(frames);
-        self.jacobian_into(frames, self.dof(), &Point3::from(tip.translation.vector), out);
+        self.jacobian_into(
+            frames,
+            self.dof(),
+            &Point3::from(tip.translation.vector),
+            out,
+        );
     }
 
     /// Pose of every URDF link in the base frame, given body frames.
@@ -600,7 +619,6 @@ impl Chain {
     }
 }
 
-
 impl Collider {
     /// A capsule `(a, b, radius)` in the link frame that contains the shape.
     /// The distance model covers links with these; parry checks the exact
@@ -615,7 +633,9 @@ impl Collider {
             Shape::Segment { a, b, radius } => (Point3::from(*a), Point3::from(*b), *radius),
             Shape::Box { size } => {
                 // Along the longest side, the radius covering the cross-section.
-                let long = (0..3).max_by(|&i, &j| size[i].total_cmp(&size[j])).unwrap_or(0);
+                let long = (0..3)
+                    .max_by(|&i, &j| size[i].total_cmp(&size[j]))
+                    .unwrap_or(0);
                 let (u, v) = ((long + 1) % 3, (long + 2) % 3);
                 let mut a = Point3::origin();
                 a[long] = -0.5 * size[long];

@@ -21,13 +21,28 @@ fn json(text: &str) -> serde_json::Value {
 
 #[test]
 fn table_json_has_the_documented_fields() {
-    let (code, out, err) = edmik(&["table", "--trials", "5", "--rows", "planar-10,ur10", "--json"]);
+    let (code, out, err) = edmik(&[
+        "table",
+        "--trials",
+        "5",
+        "--rows",
+        "planar-10,ur10",
+        "--json",
+    ]);
     assert_eq!(code, 0, "{err}");
     let v = json(&out);
     let rows = v["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 4);
     for r in rows {
-        for f in ["robot", "limits", "trials", "success_rate", "mean_ms", "median_ms", "p95_ms"] {
+        for f in [
+            "robot",
+            "limits",
+            "trials",
+            "success_rate",
+            "mean_ms",
+            "median_ms",
+            "p95_ms",
+        ] {
             assert!(!r[f].is_null(), "missing {f} in {r}");
         }
         assert!(r["paper_success_rate"].is_number() && r["paper_mean_ms"].is_number());
@@ -69,7 +84,10 @@ fn batch_json_has_the_documented_fields_and_a_bad_scene_does_not_stop_it() {
         assert!(!s[f].is_null(), "missing {f}");
     }
     for stage in ["edm_only", "edm_polish", "default"] {
-        assert!(s["ablation"][stage]["success_rate"].is_number(), "ablation {stage}");
+        assert!(
+            s["ablation"][stage]["success_rate"].is_number(),
+            "ablation {stage}"
+        );
     }
     assert_eq!(v["errors"].as_array().unwrap().len(), 1);
 }
@@ -80,7 +98,10 @@ fn solve_reports_unreachable_goals_and_exits_non_zero() {
     assert_eq!(code, 1);
     let v = json(&out);
     let goals = v["scenes"][0]["goals"].as_array().unwrap();
-    let unreachable: Vec<_> = goals.iter().filter(|g| g["status"] == "unreachable").collect();
+    let unreachable: Vec<_> = goals
+        .iter()
+        .filter(|g| g["status"] == "unreachable")
+        .collect();
     assert_eq!(unreachable.len(), 1);
     assert!(unreachable[0]["unreachable_by"].as_f64().unwrap() > 0.0);
     assert!(goals.iter().any(|g| g["status"] == "solved"));
@@ -112,12 +133,28 @@ fn solve_from_the_command_line() {
 #[test]
 fn bad_input_names_the_file_and_what_is_wrong() {
     let (code, _, err) = edmik(&[
-        "solve", "--urdf", "no/such.urdf", "--base", "a", "--tip", "b", "--position", "1,0,0",
+        "solve",
+        "--urdf",
+        "no/such.urdf",
+        "--base",
+        "a",
+        "--tip",
+        "b",
+        "--position",
+        "1,0,0",
     ]);
     assert_eq!(code, 2);
     assert!(err.contains("no/such.urdf"), "{err}");
     let (code, _, err) = edmik(&[
-        "solve", "--urdf", "scenes/robots/ur10.urdf", "--base", "world", "--tip", "hand", "--position", "1,0,0",
+        "solve",
+        "--urdf",
+        "scenes/robots/ur10.urdf",
+        "--base",
+        "world",
+        "--tip",
+        "hand",
+        "--position",
+        "1,0,0",
     ]);
     assert_eq!(code, 2);
     assert!(err.contains("hand") && err.contains("ur10.urdf"), "{err}");
@@ -138,5 +175,8 @@ fn bad_input_names_the_file_and_what_is_wrong() {
         "0.5,0,0.5",
     ]);
     assert_eq!(code, 2);
-    assert!(err.contains("panda_finger_joint1") && err.contains("prismatic"), "{err}");
+    assert!(
+        err.contains("panda_finger_joint1") && err.contains("prismatic"),
+        "{err}"
+    );
 }

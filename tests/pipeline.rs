@@ -6,7 +6,9 @@ use std::path::PathBuf;
 
 use edmik::eval::{self, goal_seed, solve_all};
 use edmik::nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
-use edmik::{Chain, CollisionModel, CollisionSettings, Goal, Obstacle, Scene, Settings, Solver, Status};
+use edmik::{
+    Chain, CollisionModel, CollisionSettings, Goal, Obstacle, Scene, Settings, Solver, Status,
+};
 
 fn bundled() -> Vec<PathBuf> {
     let mut files: Vec<PathBuf> = std::fs::read_dir("scenes")
@@ -22,8 +24,16 @@ fn bundled() -> Vec<PathBuf> {
 fn check(scene: &Scene, solver: &Solver, goal: &Goal, sol: &edmik::Solution) {
     let chain = solver.chain();
     let (pe, oe) = goal.errors(&chain.fk(&sol.q));
-    assert!(pe < 0.01 && oe < 0.01, "{}: pose error {pe} / {oe}", scene.name);
-    assert!(chain.within_limits(&sol.q, 1e-9), "{}: outside limits", scene.name);
+    assert!(
+        pe < 0.01 && oe < 0.01,
+        "{}: pose error {pe} / {oe}",
+        scene.name
+    );
+    assert!(
+        chain.within_limits(&sol.q, 1e-9),
+        "{}: outside limits",
+        scene.name
+    );
     if !scene.obstacles.is_empty() {
         let model = CollisionModel::new(chain, &scene.obstacles, &CollisionSettings::default());
         let mut frames = vec![Isometry3::identity(); chain.dof() + 1];
@@ -56,7 +66,13 @@ fn explicit_goals_of_bundled_scenes_are_solved_or_provably_unreachable() {
                 assert_eq!(sol.status, Status::Unreachable { excess }, "{}", scene.name);
                 continue;
             }
-            assert_eq!(sol.status, Status::Solved, "{}: {:?}", scene.name, sol.failures);
+            assert_eq!(
+                sol.status,
+                Status::Solved,
+                "{}: {:?}",
+                scene.name,
+                sol.failures
+            );
             check(&scene, &solver, goal, sol);
         }
     }
@@ -67,13 +83,18 @@ fn random_goals_of_bundled_scenes_are_solved_and_verified() {
     // A sample of each scene's random goals (the full runs are `edmik batch`).
     for path in bundled() {
         let scene = Scene::load(&path).unwrap();
-        let Some(rg) = scene.random_goals else { continue };
+        let Some(rg) = scene.random_goals else {
+            continue;
+        };
         let mut settings = eval::scene_settings(&scene, &Settings::default());
         settings.time_budget = None;
         let mut solver = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, settings);
         let goals = eval::random_goals(&mut solver, 10, rg.seed, 200_000);
         if scene.name == "panda-octahedron" {
-            assert!(goals.is_empty(), "the Panda has no collision-free configuration there");
+            assert!(
+                goals.is_empty(),
+                "the Panda has no collision-free configuration there"
+            );
             continue;
         }
         assert_eq!(goals.len(), 10, "{}", scene.name);
@@ -118,16 +139,23 @@ fn warm_start_tracks_a_moving_goal() {
     for k in 1..=40 {
         let t = k as f64 * 0.1;
         let goal = Goal::Pose(Isometry3::from_parts(
-            (start.translation.vector + Vector3::new(0.1 * (t.cos() - 1.0), 0.1 * t.sin(), 0.0)).into(),
+            (start.translation.vector + Vector3::new(0.1 * (t.cos() - 1.0), 0.1 * t.sin(), 0.0))
+                .into(),
             UnitQuaternion::from_euler_angles(0.3 * t.sin(), 0.0, 0.2 * t.sin()) * start.rotation,
         ));
         let sol = solver.track(&goal, &q);
         assert_eq!(sol.status, Status::Solved, "step {k}");
-        assert!(sol.position_error < 1e-6 && sol.orientation_error < 1e-6, "step {k}");
+        assert!(
+            sol.position_error < 1e-6 && sol.orientation_error < 1e-6,
+            "step {k}"
+        );
         warm += sol.warm as usize;
         q = sol.q;
     }
-    assert!(warm >= 38, "only {warm}/40 steps were answered by polish alone");
+    assert!(
+        warm >= 38,
+        "only {warm}/40 steps were answered by polish alone"
+    );
 }
 
 #[test]
