@@ -6,7 +6,7 @@ mod common;
 
 use std::sync::OnceLock;
 
-use edmik::graph::{BoundKind, Combo, GoalKind, Graph, GraphSettings, Sphere};
+use edmik::graph::{BoundKind, GoalKind, Graph, GraphSettings, Sphere};
 use edmik::nalgebra::{Isometry3, Point3, Unit, Vector3};
 use edmik::{Chain, ChainKind, Goal};
 use proptest::prelude::*;
@@ -109,27 +109,7 @@ fn config(chain: &Chain, u: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-fn at(x: &[f64], k: usize, i: usize) -> Vector3<f64> {
-    let mut p = Vector3::zeros();
-    p.as_mut_slice()[..k].copy_from_slice(&x[i * k..(i + 1) * k]);
-    p
-}
-
-fn combo(x: &[f64], k: usize, c: &Combo) -> Vector3<f64> {
-    c.terms().map(|(i, w)| at(x, k, i) * w).sum()
-}
-
-fn det(k: usize, x: &[f64], idx: &[u32; 4]) -> f64 {
-    let o = at(x, k, idx[0] as usize);
-    let a = at(x, k, idx[1] as usize) - o;
-    let b = at(x, k, idx[2] as usize) - o;
-    if k == 2 {
-        a.x * b.y - a.y * b.x
-    } else {
-        let c = at(x, k, idx[3] as usize) - o;
-        a.dot(&b.cross(&c))
-    }
-}
+use common::{at, combo, det};
 
 /// The goal of kind `kind` that configuration `q` reaches.
 fn goal_at(chain: &Chain, kind: GoalKind, q: &[f64]) -> Goal {

@@ -12,27 +12,7 @@ use edmik::graph::{BoundKind, Combo, GoalKind, Graph, GraphSettings};
 use edmik::nalgebra::{Isometry3, Point3, Vector3};
 use rand::Rng;
 
-fn at(x: &[f64], k: usize, i: usize) -> Vector3<f64> {
-    let mut p = Vector3::zeros();
-    p.as_mut_slice()[..k].copy_from_slice(&x[i * k..(i + 1) * k]);
-    p
-}
-
-fn combo(x: &[f64], k: usize, c: &Combo) -> Vector3<f64> {
-    c.terms().map(|(i, w)| at(x, k, i) * w).sum()
-}
-
-fn det(k: usize, x: &[f64], idx: &[u32; 4]) -> f64 {
-    let o = at(x, k, idx[0] as usize);
-    let a = at(x, k, idx[1] as usize) - o;
-    let b = at(x, k, idx[2] as usize) - o;
-    if k == 2 {
-        a.x * b.y - a.y * b.x
-    } else {
-        let c = at(x, k, idx[3] as usize) - o;
-        a.dot(&b.cross(&c))
-    }
-}
+use common::{at, combo, det};
 
 fn fk_points(chain: &Chain, graph: &Graph, q: &[f64]) -> (Vec<Isometry3<f64>>, Vec<f64>) {
     let mut frames = vec![Isometry3::identity(); chain.dof() + 1];

@@ -104,3 +104,28 @@ pub fn add_link_capsules(chain: &mut Chain, radius: f64) {
         });
     }
 }
+
+/// Point `i` of a flat point array with `k` coordinates per point.
+pub fn at(x: &[f64], k: usize, i: usize) -> edmik::nalgebra::Vector3<f64> {
+    let mut p = edmik::nalgebra::Vector3::zeros();
+    p.as_mut_slice()[..k].copy_from_slice(&x[i * k..(i + 1) * k]);
+    p
+}
+
+/// The position of an affine combination of points.
+pub fn combo(x: &[f64], k: usize, c: &edmik::graph::Combo) -> edmik::nalgebra::Vector3<f64> {
+    c.terms().map(|(i, w)| at(x, k, i) * w).sum()
+}
+
+/// The signed volume (area in 2-D) of a chirality simplex.
+pub fn det(k: usize, x: &[f64], idx: &[u32; 4]) -> f64 {
+    let o = at(x, k, idx[0] as usize);
+    let a = at(x, k, idx[1] as usize) - o;
+    let b = at(x, k, idx[2] as usize) - o;
+    if k == 2 {
+        a.x * b.y - a.y * b.x
+    } else {
+        let c = at(x, k, idx[3] as usize) - o;
+        a.dot(&b.cross(&c))
+    }
+}
