@@ -578,6 +578,7 @@ impl Solver {
         self.q_start.clone_from(&self.q);
         let mut tr = self.settings.trust_region.clone();
         let polish = self.settings.polish;
+        let strict = tr.cost_tolerance;
         if polish {
             tr.cost_tolerance = tr.cost_tolerance.max(self.settings.polish_handoff);
         }
@@ -649,6 +650,15 @@ impl Solver {
             }
             let polished = polish.then(|| self.polish(model, goal));
             let a = self.verify(model, goal, Some(sum), residual, polished);
+            // Handed over too early: polish could not finish from there, so
+            // the solve goes on to its own tolerance.
+            let early = report.stop == riemannian::Stop::Cost
+                && tr.cost_tolerance > strict
+                && sum.iterations < budget;
+            if early && !(a.failures.none() && polished.is_none_or(|p| p.converged)) {
+                tr.cost_tolerance = strict;
+                continue;
+            }
             return (a, sum);
         }
     }
