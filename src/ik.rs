@@ -435,14 +435,16 @@ impl Solver {
         q
     }
 
-    /// Solves for `goal`, the first attempt starting from `start`.
+    /// Solves for `goal`, the first attempt starting from `start` (one angle
+    /// per joint; panics otherwise).
     pub fn solve_from(&mut self, goal: &Goal, start: &[f64]) -> Solution {
         self.run(goal, start, false)
     }
 
     /// Warm start for a planner tracking a moving goal: polishes `previous`
-    /// (an earlier answer, for a nearby goal) towards `goal` first, and runs
-    /// the full pipeline from `previous` only if that answer fails a check.
+    /// (an earlier answer, for a nearby goal; one angle per joint) towards
+    /// `goal` first, and runs the full pipeline from `previous` only if that
+    /// answer fails a check or is not precise.
     pub fn track(&mut self, goal: &Goal, previous: &[f64]) -> Solution {
         self.run(goal, previous, true)
     }
