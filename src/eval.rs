@@ -104,6 +104,17 @@ pub struct RowSpec {
     pub extra: bool,
 }
 
+/// The seed of a row: `seed` mixed with the row's name and whether it draws
+/// limits, so a row's goals do not depend on which other rows run.
+pub fn row_seed(seed: u64, spec: &RowSpec) -> u64 {
+    // FNV-1a over the row's identity.
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in spec.robot.bytes().chain([spec.random_limits as u8]) {
+        h = (h ^ b as u64).wrapping_mul(0x0100_0000_01b3);
+    }
+    seed ^ h
+}
+
 /// The paper's figures: (robot, limits) → (success rate, mean ms).
 pub fn paper_figures(robot: &str, limits: bool) -> Option<(f64, f64)> {
     Some(match (robot, limits) {

@@ -225,8 +225,8 @@ fn table(a: TableArgs) -> edmik::Result<ExitCode> {
             "max err m"
         );
     }
-    for (i, spec) in specs.iter().enumerate() {
-        let row = eval::run_row(spec, a.trials, a.seed.wrapping_add(i as u64), &settings);
+    for spec in &specs {
+        let row = eval::run_row(spec, a.trials, eval::row_seed(a.seed, spec), &settings);
         if !a.json {
             let name = format!(
                 "{}{}{}",
