@@ -180,3 +180,25 @@ fn bad_input_names_the_file_and_what_is_wrong() {
         "{err}"
     );
 }
+
+#[test]
+fn a_rows_goals_do_not_depend_on_the_other_rows() {
+    let run = |rows: &str| {
+        let (code, out, err) = edmik(&["table", "--trials", "20", "--rows", rows, "--json"]);
+        assert_eq!(code, 0, "{err}");
+        json(&out)["rows"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|r| r["robot"] == "planar-10")
+            .map(|r| {
+                (
+                    r["limits"].clone(),
+                    r["success_rate"].clone(),
+                    r["mean_iterations"].clone(),
+                )
+            })
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(run("planar-10"), run("spherical-10,planar-10"));
+}
