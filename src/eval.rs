@@ -82,6 +82,10 @@ pub struct Row {
     pub mean_iterations: f64,
     /// Mean attempts per solve.
     pub mean_attempts: f64,
+    /// Fraction of trials solved by their first attempt (0 … 1).
+    pub first_attempt_rate: f64,
+    /// Where each trial's first attempt started: `zero` or `default`.
+    pub start: Start,
     /// Largest position error among successes, metres.
     pub max_position_error: f64,
     /// Largest orientation error among successes, radians.
@@ -102,6 +106,17 @@ pub struct RowSpec {
     pub paper: Option<(f64, f64)>,
     /// An extra row (real URDF, its own limits).
     pub extra: bool,
+}
+
+/// Where a table row's first attempt starts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Start {
+    /// The zero configuration, clamped into the limits ([`Chain::neutral`]):
+    /// the paper's protocol.
+    Zero,
+    /// The solver's default start for the goal ([`Solver::start_for`]).
+    Default,
 }
 
 /// The seed of a row: `seed` mixed with the row's name and whether it draws
@@ -133,17 +148,16 @@ pub fn paper_figures(robot: &str, limits: bool) -> Option<(f64, f64)> {
 }
 
 /// Runs one row of the table: `trials` goals from forward kinematics of random
-/// configurations within limits, each solved from the zero configuration
-/// ([`Chain::neutral`]: a joint whose range excludes 0 starts mid-range)
-/// with `settings` (the paper's protocol: `max_attempts = 1`). Only the solve
-/// is timed (the graph of a row with random limits is rebuilt for every trial,
-/// before its clock starts).
-pub fn run_row(spec: &RowSpec, trials: usize, seed: u64, settings: &Settings) -> Row {
+/// configurations within limits, each solved from `start` with `settings`
+/// (the paper's protocol: [`Start::Zero`], `max_attempts = 1`). Only the
+/// solve is timed (the graph of a row with random limits is rebuilt for every
+/// trial, and the start chosen, before its clock starts).
+pub fn run_row(spec: &RowSpec, trials: usize, seed: u64, settings: &Settings, start: Start) -> Row {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut chain = spec.chain.clone();
     let mut solver = Solver::new(chain.clone(), settings.clone());
     let mut times = Vec::with_capacity(trials);
-    let (mut solved, mut iterations, mut attempts) = (0, 0, 0);
+    let (mut solved, mut iterations, mut attempts, mut first) = (0, 0, 0, 0);
     let (mut max_pe, mut max_oe) = (0.0f64, 0.0f64);
     for _ in 0..trials {
         if spec.random_limits {
@@ -156,12 +170,17 @@ pub fn run_row(spec: &RowSpec, trials: usize, seed: u64, settings: &Settings) ->
         let q = chain.random_config(&mut rng);
         let goal = goal_of(&chain, &q);
         solver.prepare(&goal);
-        let sol = solver.solve_from(&goal, &chain.neutral());
+        let q0 = match start {
+            Start::Zero => chain.neutral(),
+            Start::Default => solver.start_for(&goal),
+        };
+        let sol = solver.solve_from(&goal, &q0);
         times.push(sol.time);
         iterations += sol.iterations;
         attempts += sol.attempts;
         if sol.status == Status::Solved {
             solved += 1;
+            first += (sol.attempts == 1) as usize;
             max_pe = max_pe.max(sol.position_error);
             max_oe = max_oe.max(sol.orientation_error);
         }
@@ -180,6 +199,8 @@ pub fn run_row(spec: &RowSpec, trials: usize, seed: u64, settings: &Settings) ->
         extra: spec.extra,
         mean_iterations: iterations as f64 / trials.max(1) as f64,
         mean_attempts: attempts as f64 / trials.max(1) as f64,
+        first_attempt_rate: first as f64 / trials.max(1) as f64,
+        start,
         max_position_error: max_pe,
         max_orientation_error: max_oe,
     }

@@ -12,7 +12,7 @@
 use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 
-use nalgebra::{Isometry3, Point3, Vector3};
+use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -416,23 +416,66 @@ impl Solver {
         self.solve_from(goal, &start)
     }
 
-    /// The default first start for `goal`: the [neutral](Chain::neutral)
-    /// configuration with the first joint turned so that the arm faces the
-    /// goal (clamped into the limits).
+    /// The default first start for `goal`: of a few candidate
+    /// configurations, the one whose tip pose comes closest to the goal.
+    /// Every candidate has each limited joint at the middle of its range
+    /// (others at 0), the second to fourth joints turned by −π/4, 0 or +π/4
+    /// (clamped into the limits; 27 candidates on arms), and the first joint
+    /// turned so that the tip faces the goal. Closeness is the position error
+    /// plus `0.3 · reach / π` per radian of orientation error. A few
+    /// microseconds on a 7-joint arm; the joints beyond the fourth are not
+    /// recomputed per candidate.
     pub fn start_for(&self, goal: &Goal) -> Vec<f64> {
         let chain = self.chain();
-        let mut q = chain.neutral();
-        let joint = &chain.joints[0];
-        let axis = joint.axis.into_inner();
-        let tip = joint.origin.inverse() * Point3::from(chain.fk(&q).translation.vector);
-        let target = joint.origin.inverse() * goal.position();
+        let n = chain.dof();
+        let mut base: Vec<f64> = chain
+            .joints
+            .iter()
+            .map(|j| j.limits.map_or(0.0, |l| l.mid()))
+            .collect();
+        // Joints 0..varied change per candidate; the rest of the chain, from
+        // the frame after joint `varied - 1` to the tip, does not.
+        let varied = n.min(4);
+        let mut frames = vec![Isometry3::identity(); n + 1];
+        chain.body_frames(&base, &mut frames);
+        let distal = frames[varied].inverse() * chain.tip_pose(&frames);
+        let tip_at = |q: &[f64]| {
+            let mut f = Isometry3::identity();
+            for (j, &t) in chain.joints.iter().zip(&q[..varied]) {
+                f = f * j.origin * UnitQuaternion::from_axis_angle(&j.axis, t);
+            }
+            f * distal
+        };
+        let weight = 0.3 * chain.reach() / std::f64::consts::PI;
+        let first = &chain.joints[0];
+        let axis = first.axis.into_inner();
         let perp = |v: Vector3<f64>| v - axis * axis.dot(&v);
-        let (c, v) = (perp(tip.coords), perp(target.coords));
-        if c.norm() > 1e-9 && v.norm() > 1e-9 {
-            q[0] = axis.dot(&c.cross(&v)).atan2(c.dot(&v));
+        let target = perp((first.origin.inverse() * goal.position()).coords);
+        let mut best = (f64::INFINITY, base.clone());
+        let mid = base.clone();
+        for code in 0..3usize.pow(varied.saturating_sub(1) as u32) {
+            base.copy_from_slice(&mid);
+            let mut c = code;
+            for t in &mut base[1..varied] {
+                *t += ((c % 3) as f64 - 1.0) * std::f64::consts::FRAC_PI_4;
+                c /= 3;
+            }
+            chain.clamp(&mut base);
+            // Face the goal: turn the first joint by the angle between the
+            // tip and the goal about its axis.
+            let tip = first.origin.inverse() * Point3::from(tip_at(&base).translation.vector);
+            let now = perp(tip.coords);
+            if now.norm() > 1e-9 && target.norm() > 1e-9 {
+                base[0] += axis.dot(&now.cross(&target)).atan2(now.dot(&target));
+                chain.clamp(&mut base);
+            }
+            let (pe, oe) = goal.errors(&tip_at(&base));
+            let score = pe + weight * oe;
+            if score < best.0 {
+                best = (score, base.clone());
+            }
         }
-        chain.clamp(&mut q);
-        q
+        best.1
     }
 
     /// Solves for `goal`, the first attempt starting from `start` (one angle

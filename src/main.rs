@@ -54,6 +54,12 @@ struct TableArgs {
     /// the default pipeline (polish, up to 50 attempts).
     #[arg(long, default_value = "paper")]
     suite: Suite,
+    /// Where each trial's first attempt starts: `zero` (the zero
+    /// configuration clamped into the limits; the paper suite's default) or
+    /// `default` (the solver's own start for the goal; the free-space suite's
+    /// default).
+    #[arg(long)]
+    start: Option<StartArg>,
     #[command(flatten)]
     pipeline: PipelineArgs,
     /// Print JSON.
@@ -65,6 +71,12 @@ struct TableArgs {
 enum Suite {
     Paper,
     FreeSpace,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum StartArg {
+    Zero,
+    Default,
 }
 
 #[derive(clap::Args)]
@@ -200,8 +212,15 @@ fn table(a: TableArgs) -> edmik::Result<ExitCode> {
             if a.pipeline.attempts.is_none() {
                 settings.max_attempts = 50;
             }
+            // A success here is precise: pose error at most polish's tolerance.
+            settings.position_tolerance = settings.polish_settings.tolerance;
+            settings.orientation_tolerance = settings.polish_settings.tolerance;
             eval::free_space_rows(&a.robots)?
         }
+    };
+    let start = match (a.start, a.suite) {
+        (Some(StartArg::Zero), _) | (None, Suite::Paper) => eval::Start::Zero,
+        (Some(StartArg::Default), _) | (None, Suite::FreeSpace) => eval::Start::Default,
     };
     if !a.rows.is_empty() {
         specs.retain(|s| a.rows.iter().any(|r| r == &s.robot));
@@ -212,10 +231,11 @@ fn table(a: TableArgs) -> edmik::Result<ExitCode> {
     let mut rows: Vec<Row> = Vec::new();
     if !a.json {
         println!(
-            "{:<16} {:>7} {:>9} {:>9} {:>9} {:>9} {:>8} {:>9} {:>8} {:>10}",
+            "{:<16} {:>7} {:>9} {:>9} {:>9} {:>9} {:>9} {:>8} {:>9} {:>8} {:>10}",
             "robot",
             "trials",
             "success%",
+            "1st try%",
             "mean ms",
             "median",
             "p95",
@@ -226,7 +246,13 @@ fn table(a: TableArgs) -> edmik::Result<ExitCode> {
         );
     }
     for spec in &specs {
-        let row = eval::run_row(spec, a.trials, eval::row_seed(a.seed, spec), &settings);
+        let row = eval::run_row(
+            spec,
+            a.trials,
+            eval::row_seed(a.seed, spec),
+            &settings,
+            start,
+        );
         if !a.json {
             let name = format!(
                 "{}{}{}",
@@ -235,10 +261,11 @@ fn table(a: TableArgs) -> edmik::Result<ExitCode> {
                 if row.extra { " (extra)" } else { "" }
             );
             println!(
-                "{:<16} {:>7} {:>9} {:>9.3} {:>9.3} {:>9.3} {:>8} {:>9} {:>8.2} {:>10.1e}",
+                "{:<16} {:>7} {:>9} {:>9} {:>9.3} {:>9.3} {:>9.3} {:>8} {:>9} {:>8.2} {:>10.1e}",
                 name,
                 row.trials,
                 pct(row.success_rate),
+                pct(row.first_attempt_rate),
                 row.mean_ms,
                 row.median_ms,
                 row.p95_ms,
@@ -255,6 +282,13 @@ fn table(a: TableArgs) -> edmik::Result<ExitCode> {
     } else {
         println!(
             "* random symmetric joint limits (≥ 0.2 rad about 0); (extra) = the robot's own URDF limits"
+        );
+        println!(
+            "first attempts start from {}",
+            match start {
+                eval::Start::Zero => "the zero configuration (clamped into the limits)",
+                eval::Start::Default => "the solver's default start for the goal",
+            }
         );
     }
     Ok(ExitCode::SUCCESS)

@@ -138,6 +138,13 @@ pub struct PolishSettings {
     pub margin: f64,
     /// When to call the QP solver.
     pub qp: QpMode,
+    /// Stagnation: stop once `stall_steps` accepted steps in a row have
+    /// together cut the weighted pose error by less than the fraction
+    /// `stall_progress` (a configuration held at a joint limit or an
+    /// obstacle, away from the goal; 0 steps: never).
+    pub stall_steps: usize,
+    /// See `stall_steps`.
+    pub stall_progress: f64,
 }
 
 impl Default for PolishSettings {
@@ -150,6 +157,8 @@ impl Default for PolishSettings {
             influence: 0.05,
             margin: 0.0,
             qp: QpMode::Auto,
+            stall_steps: 3,
+            stall_progress: 1e-3,
         }
     }
 }
@@ -188,6 +197,8 @@ pub struct Polisher {
     /// Contact constraint rows `a_k` (dof each) and right-hand sides: `a_kᵀ Δθ ≤ r_k`.
     rows: Vec<f64>,
     rhs: Vec<f64>,
+    /// ‖e‖ after each accepted step of the current call.
+    history: Vec<f64>,
     qp: Qp,
 }
 
@@ -233,6 +244,7 @@ impl Polisher {
             trial_contacts: Vec::new(),
             rows: Vec::new(),
             rhs: Vec::new(),
+            history: Vec::new(),
             qp: Qp {
                 p: CscMatrix::zeros((n, n)),
                 a: CscMatrix::zeros((2 * n, n)),
@@ -286,12 +298,21 @@ impl Polisher {
         let mut delta = settings.trust_radius;
         let mut steps = 0;
         let mut qp_solves = 0;
+        self.history.clear();
+        self.history.push(merit.sqrt());
         let converged = loop {
             if pos <= settings.tolerance && rot <= settings.tolerance {
                 break true;
             }
             if steps >= settings.max_steps || delta < 1e-12 || !lambda.is_finite() {
                 break false;
+            }
+            let k = settings.stall_steps;
+            if k > 0 && self.history.len() > k {
+                let (then, now) = (self.history[self.history.len() - 1 - k], merit.sqrt());
+                if now > (1.0 - settings.stall_progress) * then {
+                    break false;
+                }
             }
             steps += 1;
 
@@ -365,6 +386,7 @@ impl Polisher {
                 tip = trial_tip;
                 err = trial_err;
                 merit = trial_merit;
+                self.history.push(merit.sqrt());
                 (pos, rot) = goal.errors(&tip);
                 // Nielsen's update.
                 let t = 2.0 * rho - 1.0;

@@ -570,3 +570,32 @@ fn already_converged_takes_no_step() {
     assert_eq!((r.steps, r.qp_solves), (0, 0));
     assert_eq!(q, q0);
 }
+
+#[test]
+fn stops_early_when_held_at_a_limit() {
+    // Planar-3 with the middle joint limited to [0, 0.5]: a goal from the
+    // middle joint at −1 cannot be reached; from a start at the limit the
+    // error stops falling and polish gives up before its step budget.
+    let mut chain = Chain::planar(3);
+    chain.joints[1].limits = Some(edmik::robot::Limits {
+        lower: 0.0,
+        upper: 0.5,
+    });
+    let goal = Goal::Pose(chain.fk(&[0.3, -1.0, 0.4]));
+    let settings = PolishSettings::default();
+    let mut polisher = Polisher::new(&chain);
+    let mut q = vec![0.3, 0.0, 0.4];
+    let r = polisher.polish(&chain, &goal, &mut q, None, &settings);
+    assert!(!r.converged, "{r:?}");
+    assert!(chain.within_limits(&q, 0.0), "{q:?}");
+    assert!(r.steps < settings.max_steps, "{r:?}");
+    // Without the stagnation test it spends the whole budget.
+    let never = PolishSettings {
+        stall_steps: 0,
+        ..PolishSettings::default()
+    };
+    let mut q = vec![0.3, 0.0, 0.4];
+    let all = polisher.polish(&chain, &goal, &mut q, None, &never);
+    assert!(!all.converged);
+    assert!(all.steps > r.steps, "{all:?} vs {r:?}");
+}

@@ -154,12 +154,53 @@ fn iiwa14_single_attempt() {
         return;
     };
     let trials = 100;
-    let solved = run(&chain, Settings::default(), trials, 4);
-    // One attempt from zero (the paper's protocol) stops in a local minimum
+    let one = Settings {
+        max_attempts: 1,
+        ..Settings::default()
+    };
+    let solved = run(&chain, one, trials, 4);
+    // One attempt from the default start (the paper's protocol) stops in a local minimum
     // with a small nonzero cost on a few goals (3/100 at this seed: cost
     // 3e-6 … 1.5e-5, orientation error 0.02–0.04 rad, gradient stop after
     // 20–40 iterations): allow up to 10 %.
     assert!(solved * 10 >= trials * 9, "iiwa14: {solved}/{trials}");
+}
+
+#[test]
+fn the_default_start_is_within_limits_and_beats_the_zero_configuration() {
+    // On the Panda, one attempt from the zero configuration ends in a local
+    // minimum on about one goal in five; from the default start (the
+    // candidate closest to the goal, facing it) on fewer than one in ten.
+    let Some(chain) = common::panda() else { return };
+    let one = Settings {
+        max_attempts: 1,
+        ..Settings::default()
+    };
+    let mut solver = Solver::new(chain.clone(), one);
+    let mut rng = common::rng(11);
+    let (mut from_zero, mut from_default) = (0, 0);
+    let trials = 200;
+    for _ in 0..trials {
+        let goal = goal_of(&chain, &chain.random_config(&mut rng));
+        let start = solver.start_for(&goal);
+        assert!(chain.within_limits(&start, 0.0), "{start:?}");
+        assert_eq!(start, solver.start_for(&goal), "deterministic");
+        for (q0, count) in [
+            (chain.neutral(), &mut from_zero),
+            (start, &mut from_default),
+        ] {
+            let sol = solver.solve_from(&goal, &q0);
+            if sol.status == Status::Solved {
+                verify(&chain, &goal, &sol.q).unwrap();
+                *count += 1;
+            }
+        }
+    }
+    eprintln!(
+        "panda, one attempt: zero {from_zero}/{trials}, default start {from_default}/{trials}"
+    );
+    assert!(from_default * 10 >= trials * 9, "{from_default}/{trials}");
+    assert!(from_default > from_zero, "{from_default} vs {from_zero}");
 }
 
 #[test]
