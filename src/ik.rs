@@ -72,8 +72,18 @@ pub struct Settings {
     /// Slack allowed on joint limits, radians.
     pub limit_tolerance: f64,
     /// Most attempts per goal: the first from the start configuration, the
-    /// others from random collision-free configurations within limits.
+    /// others from the [start pool](Settings::start_pool), nearest to the
+    /// goal first, with every third restart (and all once the pool is used
+    /// up) from a random collision-free configuration within limits.
     pub max_attempts: usize,
+    /// Size of the start pool: collision-free configurations within limits,
+    /// drawn once per solver (on the first restart, with a fixed seed) and
+    /// tried as restarts in order of how close their tip comes to the goal
+    /// (0: random restarts only).
+    pub start_pool: usize,
+    /// Most random draws spent filling the start pool (where the free space
+    /// is small, the pool stays smaller).
+    pub start_pool_draws: usize,
     /// Wall-clock budget per goal over all attempts (`None`: attempts only).
     /// A budget that runs out makes the outcome depend on the machine's
     /// speed; attempts alone keep it deterministic.
@@ -103,6 +113,8 @@ impl Default for Settings {
             orientation_tolerance: 0.01,
             limit_tolerance: 1e-9,
             max_attempts: 20,
+            start_pool: 256,
+            start_pool_draws: 20_000,
             time_budget: None,
             seed: 0,
         }
@@ -235,6 +247,17 @@ struct Model {
     graph_settings: GraphSettings,
     /// Per goal kind: the graph with the obstacles, and the one without.
     graphs: [[OnceLock<Graph>; 2]; 3],
+    /// Size and draw budget of the start pool.
+    pool_size: (usize, usize),
+    /// The start pool, filled on first use.
+    pool: OnceLock<Pool>,
+}
+
+/// Collision-free configurations within limits and their tip poses.
+struct Pool {
+    /// `tips.len()` configurations of `dof` angles each, one after another.
+    q: Vec<f64>,
+    tips: Vec<Isometry3<f64>>,
 }
 
 impl Model {
@@ -249,6 +272,44 @@ impl Model {
         self.graphs[slot][obstacles as usize]
             .get_or_init(|| Graph::new(&self.chain, kind, spheres, &self.graph_settings))
     }
+
+    /// The start pool (drawn on first use; the same on every thread).
+    fn pool(&self, margin: f64) -> &Pool {
+        self.pool.get_or_init(|| {
+            let chain = &self.chain;
+            let (size, draws) = self.pool_size;
+            let mut rng = ChaCha8Rng::seed_from_u64(0x5eed_9001);
+            let mut frames = vec![Isometry3::identity(); chain.dof() + 1];
+            let mut q = vec![0.0; chain.dof()];
+            let mut pool = Pool {
+                q: Vec::with_capacity(size * chain.dof()),
+                tips: Vec::with_capacity(size),
+            };
+            for _ in 0..draws {
+                if pool.tips.len() >= size {
+                    break;
+                }
+                chain.random_config_into(&mut rng, &mut q);
+                chain.body_frames(&q, &mut frames);
+                let clear = self.collision.as_ref().is_none_or(|col| {
+                    col.clearance(chain, &frames)
+                        .is_none_or(|c| c.distance >= margin)
+                });
+                if clear {
+                    pool.q.extend_from_slice(&q);
+                    pool.tips.push(chain.tip_pose(&frames));
+                }
+            }
+            pool
+        })
+    }
+}
+
+/// How far a tip pose is from a goal, for choosing starts: the position
+/// error plus `weight` per radian of orientation error.
+fn closeness(goal: &Goal, tip: &Isometry3<f64>, weight: f64) -> f64 {
+    let (pe, oe) = goal.errors(tip);
+    pe + weight * oe
 }
 
 /// Reusable inverse-kinematics solver for one chain and obstacle set (see the
@@ -276,6 +337,8 @@ pub struct Solver {
     q: Vec<f64>,
     q_start: Vec<f64>,
     x_aligned: Vec<f64>,
+    /// Start pool entries by closeness to the current goal.
+    pool_order: Vec<(f64, usize)>,
     polisher: Polisher,
 }
 
@@ -349,6 +412,8 @@ impl Solver {
             warnings,
             graph_settings,
             graphs: Default::default(),
+            pool_size: (settings.start_pool, settings.start_pool_draws),
+            pool: OnceLock::new(),
         };
         Solver {
             model: Arc::new(model),
@@ -361,6 +426,7 @@ impl Solver {
             q: vec![0.0; n],
             q_start: vec![0.0; n],
             x_aligned: Vec::new(),
+            pool_order: Vec::new(),
             polisher,
         }
     }
@@ -469,8 +535,7 @@ impl Solver {
                 base[0] += axis.dot(&now.cross(&target)).atan2(now.dot(&target));
                 chain.clamp(&mut base);
             }
-            let (pe, oe) = goal.errors(&tip_at(&base));
-            let score = pe + weight * oe;
+            let score = closeness(goal, &tip_at(&base), weight);
             if score < best.0 {
                 best = (score, base.clone());
             }
@@ -538,7 +603,12 @@ impl Solver {
                 self.q.copy_from_slice(start);
                 chain.clamp(&mut self.q);
             } else {
-                self.random_start(&model, &mut rng);
+                // Two restarts from the pool for every random one: the pool's
+                // nearest entries may all lie in one basin.
+                let k = attempts - 1;
+                if k % 3 == 2 || !self.pool_start(&model, goal, k - k / 3) {
+                    self.random_start(&model, &mut rng);
+                }
             }
             attempts += 1;
             // Attempts alternate: the free-space graph first (cheap, and
@@ -582,6 +652,34 @@ impl Solver {
             time: t0.elapsed(),
             seed,
         }
+    }
+
+    /// A restart from the start pool into `self.q`: its `k`-th closest entry
+    /// to `goal` (`k` from 0; the entries are ranked when `k` is 0). False
+    /// once the pool is used up.
+    fn pool_start(&mut self, model: &Model, goal: &Goal, k: usize) -> bool {
+        if model.pool_size.0 == 0 {
+            return false;
+        }
+        let pool = model.pool(self.settings.margin);
+        if k == 0 {
+            let weight = 0.3 * model.chain.reach() / std::f64::consts::PI;
+            self.pool_order.clear();
+            self.pool_order.extend(
+                pool.tips
+                    .iter()
+                    .enumerate()
+                    .map(|(i, tip)| (closeness(goal, tip, weight), i)),
+            );
+            // Ties keep the pool's order: deterministic.
+            self.pool_order.sort_by(|a, b| a.0.total_cmp(&b.0));
+        }
+        let Some(&(_, i)) = self.pool_order.get(k) else {
+            return false;
+        };
+        let n = model.chain.dof();
+        self.q.copy_from_slice(&pool.q[i * n..(i + 1) * n]);
+        true
     }
 
     /// A random configuration within limits into `self.q`: the first of a few

@@ -114,11 +114,14 @@ fn same_seed_same_answers_single_or_multi_threaded() {
     let scene = Scene::load("scenes/ur10-octahedron.toml").unwrap();
     let mut settings = eval::scene_settings(&scene, &Settings::default());
     settings.time_budget = None;
-    let mut solver = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, settings);
-    let goals = eval::random_goals(&mut solver, 12, 3, 100_000);
-    let one = solve_all(&solver, &goals, 1);
-    let two = solve_all(&solver, &goals, 2);
-    let again = solve_all(&solver, &goals, 1);
+    // A new solver for each run, so that the start pool is also drawn anew
+    // (on whichever thread restarts first).
+    let fresh = || Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, settings.clone());
+    let goals = eval::random_goals(&mut fresh(), 12, 3, 100_000);
+    let one = solve_all(&fresh(), &goals, 1);
+    let two = solve_all(&fresh(), &goals, 2);
+    let again = solve_all(&fresh(), &goals, 1);
+    assert!(one.iter().any(|s| s.attempts > 1), "no goal restarted");
     for ((a, b), c) in one.iter().zip(&two).zip(&again) {
         assert_eq!(a.q, b.q);
         assert_eq!(a.q, c.q);

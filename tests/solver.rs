@@ -204,6 +204,35 @@ fn the_default_start_is_within_limits_and_beats_the_zero_configuration() {
 }
 
 #[test]
+fn restarts_from_the_start_pool_need_fewer_attempts_than_random_ones() {
+    // PUMA 560: about one goal in six needs a restart.
+    let Some(chain) = common::arm("puma560.urdf", "link1", "link7") else {
+        return;
+    };
+    let attempts = |start_pool: usize| {
+        let settings = Settings {
+            max_attempts: 50,
+            start_pool,
+            ..Settings::default()
+        };
+        let mut solver = Solver::new(chain.clone(), settings);
+        let mut rng = common::rng(12);
+        let mut total = 0;
+        for _ in 0..300 {
+            let goal = goal_of(&chain, &chain.random_config(&mut rng));
+            let sol = solver.solve(&goal);
+            assert_eq!(sol.status, Status::Solved);
+            verify(&chain, &goal, &sol.q).unwrap();
+            total += sol.attempts;
+        }
+        total
+    };
+    let (pool, random) = (attempts(256), attempts(0));
+    eprintln!("puma560, 300 goals: {pool} attempts with the start pool, {random} without");
+    assert!(pool < random, "{pool} vs {random}");
+}
+
+#[test]
 fn iiwa14_with_restarts() {
     // The same goals with restarts: all of them.
     let Some(chain) = common::iiwa14() else {
