@@ -482,23 +482,33 @@ impl Solver {
         self.solve_from(goal, &start)
     }
 
-    /// The default first start for `goal`: of a few candidate
-    /// configurations, the one whose tip pose comes closest to the goal.
-    /// Every candidate has each limited joint at the middle of its range
-    /// (others at 0), the second to fourth joints turned by −π/4, 0 or +π/4
-    /// (clamped into the limits; 27 candidates on arms), and the first joint
-    /// turned so that the tip faces the goal. Closeness is the position error
-    /// plus `0.3 · reach / π` per radian of orientation error. A few
-    /// microseconds on a 7-joint arm; the joints beyond the fourth are not
-    /// recomputed per candidate.
+    /// The default first start for `goal`.
+    ///
+    /// In free space: of a few candidate configurations, the one whose tip
+    /// pose comes closest to the goal. Every candidate has each limited joint
+    /// at the middle of its range (others at 0), the second to fourth joints
+    /// turned by −π/4, 0 or +π/4 (clamped into the limits; 27 candidates on
+    /// arms), and the first joint turned so that the tip faces the goal.
+    /// Closeness is the position error plus `0.3 · reach / π` per radian of
+    /// orientation error. A few microseconds on a 7-joint arm; the joints
+    /// beyond the fourth are not recomputed per candidate.
+    ///
+    /// Among obstacles: the [neutral](Chain::neutral) configuration with the
+    /// first joint turned to face the goal (a start close to the goal pose
+    /// more often leads the first attempt into the obstacles there).
     pub fn start_for(&self, goal: &Goal) -> Vec<f64> {
         let chain = self.chain();
         let n = chain.dof();
-        let mut base: Vec<f64> = chain
-            .joints
-            .iter()
-            .map(|j| j.limits.map_or(0.0, |l| l.mid()))
-            .collect();
+        let grid = self.model.obstacles.is_empty();
+        let mut base: Vec<f64> = if grid {
+            chain
+                .joints
+                .iter()
+                .map(|j| j.limits.map_or(0.0, |l| l.mid()))
+                .collect()
+        } else {
+            chain.neutral()
+        };
         // Joints 0..varied change per candidate; the rest of the chain, from
         // the frame after joint `varied - 1` to the tip, does not.
         let varied = n.min(4);
@@ -519,11 +529,17 @@ impl Solver {
         let target = perp((first.origin.inverse() * goal.position()).coords);
         let mut best = (f64::INFINITY, base.clone());
         let mid = base.clone();
-        for code in 0..3usize.pow(varied.saturating_sub(1) as u32) {
+        let candidates = if grid {
+            3usize.pow(varied.saturating_sub(1) as u32)
+        } else {
+            1
+        };
+        for code in 0..candidates {
             base.copy_from_slice(&mid);
             let mut c = code;
+            // Digits of `code`, base 3: 0, −π/4 or +π/4 (code 0: no turn).
             for t in &mut base[1..varied] {
-                *t += ((c % 3) as f64 - 1.0) * std::f64::consts::FRAC_PI_4;
+                *t += [0.0, -1.0, 1.0][c % 3] * std::f64::consts::FRAC_PI_4;
                 c /= 3;
             }
             chain.clamp(&mut base);

@@ -42,9 +42,18 @@ fn table_json_has_the_documented_fields() {
             "mean_ms",
             "median_ms",
             "p95_ms",
+            "mean_iterations",
+            "mean_attempts",
+            "first_attempt_rate",
+            "start",
+            "max_position_error",
+            "max_orientation_error",
         ] {
             assert!(!r[f].is_null(), "missing {f} in {r}");
         }
+        // The paper's protocol: one attempt from the zero configuration.
+        assert_eq!(r["start"], "zero");
+        assert_eq!(r["first_attempt_rate"], r["success_rate"]);
         assert!(r["paper_success_rate"].is_number() && r["paper_mean_ms"].is_number());
         let s = r["success_rate"].as_f64().unwrap();
         assert!((0.0..=1.0).contains(&s));
