@@ -369,12 +369,29 @@ pub struct SceneRun {
     pub warnings: Vec<String>,
 }
 
-/// The solver settings a scene asks for, on top of `base`.
-pub fn scene_settings(scene: &crate::scene::Scene, base: &Settings) -> Settings {
+/// What a caller (the command line) sets in place of a scene's options.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Overrides {
+    /// Most attempts per goal, instead of the scene's `restarts`.
+    pub max_attempts: Option<usize>,
+    /// Wall-clock budget per goal, instead of the scene's `time_budget_ms`
+    /// (`Some(None)`: no budget, attempts only, which keeps answers
+    /// independent of the machine's speed).
+    pub time_budget: Option<Option<Duration>>,
+}
+
+/// The solver settings a scene asks for, on top of `base`, then `overrides`.
+pub fn scene_settings(
+    scene: &crate::scene::Scene,
+    base: &Settings,
+    overrides: &Overrides,
+) -> Settings {
     let mut s = base.clone();
     s.margin = scene.options.margin;
-    s.max_attempts = scene.options.restarts;
-    s.time_budget = Some(scene.options.time_budget());
+    s.max_attempts = overrides.max_attempts.unwrap_or(scene.options.restarts);
+    s.time_budget = overrides
+        .time_budget
+        .unwrap_or(Some(scene.options.time_budget()));
     s.seed = scene.options.seed;
     s.collision.self_collision = scene.options.self_collision;
     s
@@ -460,10 +477,11 @@ fn stage(sols: &[crate::ik::Solution]) -> StageResult {
 pub fn run_scene(
     scene: &crate::scene::Scene,
     base: &Settings,
+    overrides: &Overrides,
     threads: usize,
     ablation: bool,
 ) -> Result<SceneRun, String> {
-    let settings = scene_settings(scene, base);
+    let settings = scene_settings(scene, base, overrides);
     let mut solver =
         Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, settings.clone());
     let mut warnings = solver.warnings().to_vec();

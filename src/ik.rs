@@ -76,6 +76,14 @@ pub struct Settings {
     /// goal first, with every third restart (and all once the pool is used
     /// up) from a random collision-free configuration within limits.
     pub max_attempts: usize,
+    /// In free space with polish on, stop once this many attempts (not
+    /// necessarily in a row) have passed every check but polish could not
+    /// make them precise, all to within 10 % of the same pose error (a goal just beyond reach or the
+    /// limits, which no attempt reaches exactly): the best is the answer (0:
+    /// try every attempt). Not among obstacles, where such an attempt is more
+    /// often one that polish could not move past an obstacle, and another
+    /// start does better.
+    pub imprecise_attempts: usize,
     /// Size of the start pool: collision-free configurations within limits,
     /// drawn once per solver (on the first restart, with a fixed seed) and
     /// tried as restarts in order of how close their tip comes to the goal
@@ -113,6 +121,7 @@ impl Default for Settings {
             orientation_tolerance: 0.01,
             limit_tolerance: 1e-9,
             max_attempts: 20,
+            imprecise_attempts: 3,
             start_pool: 256,
             start_pool_draws: 20_000,
             time_budget: None,
@@ -606,6 +615,8 @@ impl Solver {
         let mut best: Option<(Attempt, Vec<f64>)> = None;
         let (mut iterations, mut inner) = (0, 0);
         let mut attempts = 0;
+        // Alike imprecise attempts, and their smallest pose error.
+        let mut imprecise = (0usize, f64::INFINITY);
         let mut warm_win = false;
         if warm && self.settings.polish {
             self.q.copy_from_slice(start);
@@ -634,8 +645,26 @@ impl Solver {
             let (a, report) = self.attempt(&model, goal, with_obstacles);
             iterations += report.iterations;
             inner += report.inner_iterations;
-            // With polish, keep trying until an answer is also precise.
+            // With polish, keep trying until an answer is also precise, or
+            // until enough attempts say it cannot be.
             let done = a.failures.none() && a.polish.is_none_or(|p| p.converged);
+            let k = if model.obstacles.is_empty() {
+                self.settings.imprecise_attempts
+            } else {
+                0
+            };
+            let error = a.position_error + a.orientation_error;
+            if a.failures.none() && !done {
+                // The same error again: one more alike attempt; another
+                // error starts the count anew.
+                let alike = (error - imprecise.1).abs() <= 0.1 * error.max(imprecise.1);
+                imprecise = if imprecise.0 > 0 && alike {
+                    (imprecise.0 + 1, imprecise.1.min(error))
+                } else {
+                    (1, error)
+                };
+            }
+            let done = done || (k > 0 && imprecise.0 >= k);
             if best.as_ref().is_none_or(|(b, _)| a.key() < b.key()) {
                 best = Some((a, self.q.clone()));
             }

@@ -97,6 +97,10 @@ struct PipelineArgs {
     /// Most attempts per goal (overrides a scene's `restarts`).
     #[arg(long)]
     attempts: Option<usize>,
+    /// Wall-clock budget per goal in milliseconds (overrides a scene's
+    /// `time_budget_ms`; 0: no budget, attempts only).
+    #[arg(long, value_parser = non_negative)]
+    time_budget_ms: Option<f64>,
 }
 
 impl PipelineArgs {
@@ -111,7 +115,20 @@ impl PipelineArgs {
         if let Some(n) = self.attempts {
             s.max_attempts = n;
         }
+        if let Some(Some(b)) = self.overrides().time_budget {
+            s.time_budget = Some(b);
+        }
         s
+    }
+
+    /// What these switches set in place of a scene's options.
+    fn overrides(&self) -> eval::Overrides {
+        eval::Overrides {
+            max_attempts: self.attempts,
+            time_budget: self
+                .time_budget_ms
+                .map(|ms| (ms > 0.0).then(|| std::time::Duration::from_secs_f64(ms / 1e3))),
+        }
     }
 }
 
@@ -193,6 +210,14 @@ fn main() -> ExitCode {
             eprintln!("edmik: {e}");
             ExitCode::from(2)
         }
+    }
+}
+
+/// A finite number ≥ 0, for `--time-budget-ms`.
+fn non_negative(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
+        _ => Err(format!("expected a finite number ≥ 0, got {text:?}")),
     }
 }
 
@@ -455,7 +480,7 @@ fn solve_scenes(path: &Path, a: &SolveArgs) -> edmik::Result<ExitCode> {
     let mut out = Vec::new();
     let mut all = Vec::new();
     for scene in &scenes {
-        let settings = eval::scene_settings(scene, &a.pipeline.settings());
+        let settings = eval::scene_settings(scene, &a.pipeline.settings(), &a.pipeline.overrides());
         let mut solver = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, settings);
         let goals = if scene.goals.is_empty() {
             let count = scene.random_goals.map_or(0, |r| r.count);
@@ -540,7 +565,13 @@ fn batch(a: BatchArgs) -> edmik::Result<ExitCode> {
             }
         };
         for scene in &scenes {
-            match eval::run_scene(scene, &settings, a.threads, !a.no_ablation) {
+            match eval::run_scene(
+                scene,
+                &settings,
+                &a.pipeline.overrides(),
+                a.threads,
+                !a.no_ablation,
+            ) {
                 Ok(run) => {
                     if !a.json {
                         let ab = |f: fn(&eval::Ablation) -> f64| {

@@ -211,3 +211,25 @@ fn a_rows_goals_do_not_depend_on_the_other_rows() {
     };
     assert_eq!(run("planar-10"), run("spherical-10,planar-10"));
 }
+
+#[test]
+fn attempts_and_time_budget_override_the_scenes_options() {
+    let run = |extra: &[&str]| {
+        let mut args = vec!["batch", "scenes/ur10-cube.toml", "--no-ablation", "--json"];
+        args.extend_from_slice(extra);
+        let (code, out, err) = edmik(&args);
+        assert_eq!(code, 0, "{err}");
+        json(&out)["scenes"][0].clone()
+    };
+    // The scene allows 50 attempts; its goals need more than one on average.
+    assert!(run(&[])["mean_attempts"].as_f64().unwrap() > 1.0);
+    assert_eq!(run(&["--attempts", "1"])["mean_attempts"], 1.0);
+    // Without a wall-clock budget the answers repeat exactly.
+    let a = run(&["--time-budget-ms", "0"]);
+    let b = run(&["--time-budget-ms", "0"]);
+    assert_eq!(a["success_rate"], b["success_rate"]);
+    assert_eq!(a["mean_attempts"], b["mean_attempts"]);
+    let (code, _, err) = edmik(&["batch", "scenes/ur10-cube.toml", "--time-budget-ms=-1"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("time-budget-ms"), "{err}");
+}

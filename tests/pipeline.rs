@@ -56,7 +56,8 @@ fn explicit_goals_of_bundled_scenes_are_solved_or_provably_unreachable() {
             continue;
         }
         // Attempts only, no clock: the outcome must not depend on the load.
-        let mut settings = eval::scene_settings(&scene, &Settings::default());
+        let mut settings =
+            eval::scene_settings(&scene, &Settings::default(), &eval::Overrides::default());
         settings.time_budget = None;
         let solver = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, settings);
         let sols = solve_all(&solver, &scene.goals, 1);
@@ -86,7 +87,8 @@ fn random_goals_of_bundled_scenes_are_solved_and_verified() {
         let Some(rg) = scene.random_goals else {
             continue;
         };
-        let mut settings = eval::scene_settings(&scene, &Settings::default());
+        let mut settings =
+            eval::scene_settings(&scene, &Settings::default(), &eval::Overrides::default());
         settings.time_budget = None;
         let mut solver = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, settings);
         let goals = eval::random_goals(&mut solver, 10, rg.seed, 200_000);
@@ -112,7 +114,8 @@ fn random_goals_of_bundled_scenes_are_solved_and_verified() {
 #[test]
 fn same_seed_same_answers_single_or_multi_threaded() {
     let scene = Scene::load("scenes/ur10-octahedron.toml").unwrap();
-    let mut settings = eval::scene_settings(&scene, &Settings::default());
+    let mut settings =
+        eval::scene_settings(&scene, &Settings::default(), &eval::Overrides::default());
     settings.time_budget = None;
     // A new solver for each run, so that the start pool is also drawn anew
     // (on whichever thread restarts first).

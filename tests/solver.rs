@@ -322,3 +322,34 @@ fn solution_statuses_print() {
     assert_eq!(Status::NotConverged.as_str(), "not_converged");
     assert_eq!(Status::Unreachable { excess: 1.0 }.as_str(), "unreachable");
 }
+
+#[test]
+fn a_goal_just_beyond_the_limits_stops_after_a_few_alike_attempts() {
+    // Planar-3 with every joint limited to ±1: a goal from the second joint
+    // 0.003 rad beyond its limit is within the 1 cm tolerance of what the
+    // chain can reach, but no attempt reaches it exactly.
+    let mut chain = Chain::planar(3);
+    chain.set_symmetric_limits(&[1.0, 1.0, 1.0]);
+    let goal = Goal::Pose(chain.fk(&[0.2, 1.003, 0.3]));
+    let solve = |imprecise_attempts: usize| {
+        let settings = Settings {
+            max_attempts: 20,
+            imprecise_attempts,
+            ..Settings::default()
+        };
+        Solver::new(chain.clone(), settings).solve(&goal)
+    };
+    let quick = solve(3);
+    assert_eq!(quick.status, Status::Solved);
+    verify(&chain, &goal, &quick.q).unwrap();
+    assert!(quick.position_error + quick.orientation_error > 1e-6);
+    // Three alike imprecise attempts, and perhaps a few that failed between.
+    assert!((3..=6).contains(&quick.attempts), "{quick:?}");
+    let every = solve(0);
+    assert_eq!(every.attempts, 20);
+    assert!(
+        every.position_error + every.orientation_error
+            >= 0.9 * (quick.position_error + quick.orientation_error),
+        "the other 17 attempts found a better answer: {every:?}"
+    );
+}
