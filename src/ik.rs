@@ -24,8 +24,9 @@ use crate::riemannian::{self, Anchors, Cost, Report, TrustRegionSettings, Worksp
 use crate::robot::Chain;
 use crate::scene::{Goal, Obstacle};
 
-/// Settings of the pipeline. Graph and collision settings are read when the
-/// solver is built; the rest at every solve.
+/// Settings of the pipeline. Graph, collision and start-pool settings (and
+/// the margin the pool keeps) are read when the solver is built; the rest at
+/// every solve.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Settings {
     /// Fixed or free anchors in the Riemannian solve.
@@ -76,13 +77,15 @@ pub struct Settings {
     /// goal first, with every third restart (and all once the pool is used
     /// up) from a random collision-free configuration within limits.
     pub max_attempts: usize,
-    /// In free space with polish on, stop once this many attempts (not
-    /// necessarily in a row) have passed every check but polish could not
-    /// make them precise, all to within 10 % of the same pose error (a goal just beyond reach or the
-    /// limits, which no attempt reaches exactly): the best is the answer (0:
-    /// try every attempt). Not among obstacles, where such an attempt is more
-    /// often one that polish could not move past an obstacle, and another
-    /// start does better.
+    /// In free space with polish on, stop once this many attempts have
+    /// passed every check but polish could not make them precise, each with
+    /// a pose error (metres plus radians) within 10 % of the first of them —
+    /// a goal just beyond reach or the limits, which no attempt reaches
+    /// exactly; the best is the answer. Attempts that fail a check may come
+    /// between; an imprecise attempt with another error starts the count
+    /// anew. 0: try every attempt. Not among obstacles, where such an attempt
+    /// is more often one that polish could not move past an obstacle, and
+    /// another start does better.
     pub imprecise_attempts: usize,
     /// Size of the start pool: collision-free configurations within limits,
     /// drawn once per solver (on the first restart, with a fixed seed) and
@@ -256,8 +259,10 @@ struct Model {
     graph_settings: GraphSettings,
     /// Per goal kind: the graph with the obstacles, and the one without.
     graphs: [[OnceLock<Graph>; 2]; 3],
-    /// Size and draw budget of the start pool.
+    /// Size and draw budget of the start pool, and the clearance its
+    /// configurations keep (the margin when the solver was built).
     pool_size: (usize, usize),
+    pool_margin: f64,
     /// The start pool, filled on first use.
     pool: OnceLock<Pool>,
 }
@@ -283,7 +288,8 @@ impl Model {
     }
 
     /// The start pool (drawn on first use; the same on every thread).
-    fn pool(&self, margin: f64) -> &Pool {
+    fn pool(&self) -> &Pool {
+        let margin = self.pool_margin;
         self.pool.get_or_init(|| {
             let chain = &self.chain;
             let (size, draws) = self.pool_size;
@@ -422,6 +428,7 @@ impl Solver {
             graph_settings,
             graphs: Default::default(),
             pool_size: (settings.start_pool, settings.start_pool_draws),
+            pool_margin: settings.margin,
             pool: OnceLock::new(),
         };
         Solver {
@@ -460,12 +467,16 @@ impl Solver {
         self.model.graph(kind, !self.model.spheres.is_empty())
     }
 
-    /// Builds the graph for goals of `goal`'s kind now rather than on the
-    /// first solve (so that a timed solve does not include it).
+    /// Builds the graphs for goals of `goal`'s kind, and with restarts the
+    /// start pool, now rather than on the first solve (so that a timed solve
+    /// does not include them).
     pub fn prepare(&self, goal: &Goal) {
         let kind = GoalKind::of(goal);
         self.model.graph(kind, false);
         self.model.graph(kind, true);
+        if self.settings.max_attempts > 1 {
+            self.model.pool();
+        }
     }
 
     /// Names a clearance: `link ↔ obstacle i` or `link ↔ link`.
@@ -615,7 +626,7 @@ impl Solver {
         let mut best: Option<(Attempt, Vec<f64>)> = None;
         let (mut iterations, mut inner) = (0, 0);
         let mut attempts = 0;
-        // Alike imprecise attempts, and their smallest pose error.
+        // Alike imprecise attempts, and the pose error of the first of them.
         let mut imprecise = (0usize, f64::INFINITY);
         let mut warm_win = false;
         if warm && self.settings.polish {
@@ -655,11 +666,11 @@ impl Solver {
             };
             let error = a.position_error + a.orientation_error;
             if a.failures.none() && !done {
-                // The same error again: one more alike attempt; another
-                // error starts the count anew.
-                let alike = (error - imprecise.1).abs() <= 0.1 * error.max(imprecise.1);
+                // The first error of the run again: one more alike attempt;
+                // another error starts the count anew.
+                let alike = (error - imprecise.1).abs() <= 0.1 * imprecise.1;
                 imprecise = if imprecise.0 > 0 && alike {
-                    (imprecise.0 + 1, imprecise.1.min(error))
+                    (imprecise.0 + 1, imprecise.1)
                 } else {
                     (1, error)
                 };
@@ -706,7 +717,7 @@ impl Solver {
         if model.pool_size.0 == 0 {
             return false;
         }
-        let pool = model.pool(self.settings.margin);
+        let pool = model.pool();
         if k == 0 {
             let weight = 0.3 * model.chain.reach() / std::f64::consts::PI;
             self.pool_order.clear();

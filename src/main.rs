@@ -99,8 +99,8 @@ struct PipelineArgs {
     attempts: Option<usize>,
     /// Wall-clock budget per goal in milliseconds (overrides a scene's
     /// `time_budget_ms`; 0: no budget, attempts only).
-    #[arg(long, value_parser = non_negative)]
-    time_budget_ms: Option<f64>,
+    #[arg(long, value_parser = budget_ms)]
+    time_budget_ms: Option<std::time::Duration>,
 }
 
 impl PipelineArgs {
@@ -125,9 +125,7 @@ impl PipelineArgs {
     fn overrides(&self) -> eval::Overrides {
         eval::Overrides {
             max_attempts: self.attempts,
-            time_budget: self
-                .time_budget_ms
-                .map(|ms| (ms > 0.0).then(|| std::time::Duration::from_secs_f64(ms / 1e3))),
+            time_budget: self.time_budget_ms.map(|b| (!b.is_zero()).then_some(b)),
         }
     }
 }
@@ -213,12 +211,13 @@ fn main() -> ExitCode {
     }
 }
 
-/// A finite number ≥ 0, for `--time-budget-ms`.
-fn non_negative(text: &str) -> Result<f64, String> {
-    match text.parse::<f64>() {
-        Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
-        _ => Err(format!("expected a finite number ≥ 0, got {text:?}")),
-    }
+/// Milliseconds ≥ 0 that fit a [`Duration`](std::time::Duration), for
+/// `--time-budget-ms`.
+fn budget_ms(text: &str) -> Result<std::time::Duration, String> {
+    text.parse::<f64>()
+        .ok()
+        .and_then(|ms| std::time::Duration::try_from_secs_f64(ms / 1e3).ok())
+        .ok_or_else(|| format!("expected milliseconds between 0 and 1e21, got {text:?}"))
 }
 
 fn pct(x: f64) -> String {

@@ -233,3 +233,40 @@ fn attempts_and_time_budget_override_the_scenes_options() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("time-budget-ms"), "{err}");
 }
+
+#[test]
+fn free_space_rows_count_first_attempts_apart_from_restarts() {
+    if !std::path::Path::new("../shared/robots/puma560.urdf").exists() {
+        eprintln!("note: ../shared/robots is absent; skipping this test");
+        return;
+    }
+    let (code, out, err) = edmik(&[
+        "table",
+        "--suite",
+        "free-space",
+        "--rows",
+        "puma560",
+        "--trials",
+        "60",
+        "--attempts",
+        "5",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let row = json(&out)["rows"][0].clone();
+    assert_eq!(row["start"], "default");
+    let (first, success) = (
+        row["first_attempt_rate"].as_f64().unwrap(),
+        row["success_rate"].as_f64().unwrap(),
+    );
+    let attempts = row["mean_attempts"].as_f64().unwrap();
+    // PUMA 560 needs a restart for about one goal in six.
+    assert!(attempts > 1.0, "{row}");
+    assert!(first < success, "{row}");
+    // A success here is precise.
+    assert!(row["max_position_error"].as_f64().unwrap() <= 1e-6, "{row}");
+    assert!(
+        row["max_orientation_error"].as_f64().unwrap() <= 1e-6,
+        "{row}"
+    );
+}
