@@ -83,8 +83,10 @@ pub struct GraphSettings {
     pub limit_weight: f64,
     /// Distance from the axis (model units) of the parent point of a
     /// revolute joint-limit bound where no existing point pair serves: a
-    /// virtual point there, so every limit has the same lever. `None` uses the
-    /// parent point farthest from the axis. One unit against `None`: UR10 with
+    /// virtual point there, so every limit has the same lever. An existing
+    /// pair serves only if the geometric mean of its two distances from the
+    /// axis is at least this. `None` uses any existing pair, else the parent
+    /// point farthest from the axis. One unit against `None`: UR10 with
     /// random limits 65 → 70 % of goals, Panda and iiwa within one goal.
     pub limit_lever: Option<f64>,
     /// Skip the search for an existing point pair opposite at the middle of a
@@ -684,6 +686,13 @@ fn limit_revolute(
         for &(ic, c) in &child {
             let pc = perp(turn(mid) * c);
             if pc.norm() < min_r || ia == ic {
+                continue;
+            }
+            // A pair close to the axis makes a weak bound: with a lever set,
+            // it serves only with a lever as long (UR10 with random limits,
+            // one attempt, 1000 trials: 78.3 → 83.3 %; planar, spherical,
+            // Panda and iiwa 14 rows unchanged).
+            if lever.is_some_and(|l| pa.norm() * pc.norm() < l * l) {
                 continue;
             }
             if pa.normalize().dot(&pc.normalize()) < -1.0 + 1e-12 {
