@@ -77,9 +77,12 @@ pub struct GraphSettings {
     pub sample_spacing: f64,
     /// Weight of the joint-limit hinge terms relative to the known distances.
     /// Light limit terms let the chain pass near its limits on the way and
-    /// still hold them at the solution (zero cost): 0.1 against 1 halves the
-    /// iterations of long limited chains and lifts planar-100 with limits
-    /// from 60 % to 98 % of goals.
+    /// still hold them at the solution (zero cost): 0.1 against 1 halved the
+    /// iterations of long limited chains and lifted planar-100 with limits
+    /// from 60 % to 98 % of goals. With a polish probe every iteration, 0.4
+    /// keeps planar-100 with limits at 100 % and does better on arms (UR10
+    /// with random limits 84.4 → 85.0 %, the Panda 85.1 → 86.6 %, one
+    /// attempt, 1000 trials).
     pub limit_weight: f64,
     /// Distance from the axis (model units) of the parent point of a
     /// revolute joint-limit bound where no existing point pair serves: a
@@ -101,7 +104,7 @@ impl Default for GraphSettings {
             axis_length: None,
             margin: 0.0,
             sample_spacing: 0.5,
-            limit_weight: 0.1,
+            limit_weight: 0.4,
             limit_lever: Some(1.0),
             limit_virtual_only: false,
         }

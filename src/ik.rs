@@ -52,14 +52,23 @@ pub struct Settings {
     pub polish_handoff: f64,
     /// With polish on, try recovery and polish every this many trust-region
     /// iterations, and stop the solve once that gives a precise answer
-    /// (0: only at the end).
+    /// (0: only at the end). Every iteration measured best in free space
+    /// (against every fifth: UR10 with random limits, one attempt, 84.4 →
+    /// 85.0 %; the Panda 85.9 → 86.6 %; planar-100 and spherical-100 with
+    /// limits 2–5× faster).
     pub polish_probe: usize,
+    /// `polish_probe` among obstacles, where a probe also queries parry:
+    /// every second iteration (against every iteration: 12 % less time on
+    /// the reference scenes, as many goals solved).
+    pub polish_probe_among_obstacles: usize,
     /// Most steps of such a probe (closed-form steps only, no QP).
     pub polish_probe_steps: usize,
-    /// With probes and more than one attempt, an attempt stops when a chunk
-    /// of iterations leaves the cost above this fraction of what it was (a
-    /// local minimum: the next start gets the budget).
+    /// With probes and more than one attempt, an attempt stops when
+    /// `stall_window` iterations leave the cost above this fraction of what
+    /// it was (a local minimum: the next start gets the budget).
     pub stall_ratio: f64,
+    /// See `stall_ratio`.
+    pub stall_window: usize,
     /// The polish step's settings (its margin is replaced by `margin`).
     pub polish_settings: PolishSettings,
     /// Collision geometry settings.
@@ -114,9 +123,11 @@ impl Default for Settings {
             max_cover_balls: 24,
             polish: true,
             polish_handoff: 3e-3,
-            polish_probe: 5,
+            polish_probe: 1,
+            polish_probe_among_obstacles: 2,
             polish_probe_steps: 20,
             stall_ratio: 0.9,
+            stall_window: 5,
             polish_settings: PolishSettings::default(),
             collision: CollisionSettings::default(),
             margin: 0.0,
@@ -782,13 +793,15 @@ impl Solver {
             tr.cost_tolerance = tr.cost_tolerance.max(self.settings.polish_handoff);
         }
         let budget = tr.max_iterations;
-        let chunk = if polish && self.settings.polish_probe > 0 {
+        let probe = if model.obstacles.is_empty() {
             self.settings.polish_probe
         } else {
-            budget
+            self.settings.polish_probe_among_obstacles
         };
+        let chunk = if polish && probe > 0 { probe } else { budget };
         let mut total: Option<Report> = None;
-        let mut last_cost = f64::INFINITY;
+        // Iterations and cost where the current stall window began.
+        let mut mark = (0, f64::INFINITY);
         loop {
             let used = total.map_or(0, |t| t.iterations);
             tr.max_iterations = chunk.min(budget - used);
@@ -807,12 +820,15 @@ impl Solver {
                 None => report,
             };
             total = Some(sum);
-            // A chunk that hardly lowers the cost is a local minimum: give
-            // the budget to the next start instead.
-            let stalled = chunk < budget
-                && self.settings.max_attempts > 1
-                && report.cost > self.settings.stall_ratio * last_cost;
-            last_cost = report.cost;
+            // A window of iterations that hardly lowers the cost is a local
+            // minimum: give the budget to the next start instead.
+            let mut stalled = false;
+            if sum.iterations >= mark.0 + self.settings.stall_window.max(1) {
+                stalled = chunk < budget
+                    && self.settings.max_attempts > 1
+                    && report.cost > self.settings.stall_ratio * mark.1;
+                mark = (sum.iterations, report.cost);
+            }
             let finished =
                 stalled || report.stop != riemannian::Stop::Iterations || sum.iterations >= budget;
             // Recover into a copy of the point set: with free anchors the
