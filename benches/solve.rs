@@ -1,4 +1,5 @@
-//! One solve of each table row, forward kinematics, graph building, the
+//! One solve of each table row (its protocol: one attempt from the zero
+//! configuration, 32 goals in turn), forward kinematics, graph building, the
 //! per-iteration cost of the Riemannian solver against the number of known
 //! distances (planar-10/100/1000), and a planner's warm start.
 //!
@@ -68,13 +69,19 @@ fn solve_rows(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(3));
     for (name, chain) in rows() {
         let goals = goals(&chain, 32, 1);
-        let mut solver = Solver::new(chain, Settings::default());
+        // The table's protocol: one attempt from the zero configuration.
+        let zero = chain.neutral();
+        let one = Settings {
+            max_attempts: 1,
+            ..Settings::default()
+        };
+        let mut solver = Solver::new(chain, one);
         solver.prepare(&goals[0]);
         let mut i = 0;
         group.bench_function(BenchmarkId::new("row", &name), |b| {
             b.iter(|| {
                 i = (i + 1) % goals.len();
-                black_box(solver.solve(&goals[i]))
+                black_box(solver.solve_from(&goals[i], &zero))
             })
         });
     }
