@@ -53,9 +53,9 @@ pub struct Settings {
     /// With polish on, try recovery and polish every this many trust-region
     /// iterations, and stop the solve once that gives a precise answer
     /// (0: only at the end). Every iteration measured best in free space
-    /// (against every fifth: UR10 with random limits, one attempt, 84.4 →
-    /// 85.0 %; the Panda 85.9 → 86.6 %; planar-100 and spherical-100 with
-    /// limits 2–5× faster).
+    /// (against every fifth, both with limit weight 0.4: UR10 with random
+    /// limits 83.7 → 85.0 % of goals, the Panda 84.0 → 86.6 %, one attempt,
+    /// 1000 trials).
     pub polish_probe: usize,
     /// `polish_probe` among obstacles, where a probe also queries parry:
     /// every second iteration (against every iteration: 12 % less time on
