@@ -97,7 +97,8 @@ pub struct Settings {
     /// another start does better.
     pub imprecise_attempts: usize,
     /// Size of the start pool: collision-free configurations within limits,
-    /// drawn once per solver (on the first restart, with a fixed seed) and
+    /// drawn once per solver with a fixed seed (by [`Solver::prepare`], else
+    /// on the first restart) and
     /// tried as restarts in order of how close their tip comes to the goal
     /// (0: random restarts only).
     pub start_pool: usize,
@@ -276,6 +277,9 @@ struct Model {
     pool_margin: f64,
     /// The start pool, filled on first use.
     pool: OnceLock<Pool>,
+    /// Metres per radian of orientation error when starts are ranked by how
+    /// close their tip comes to a goal: `0.3 · reach / π`.
+    closeness_weight: f64,
 }
 
 /// Collision-free configurations within limits and their tip poses.
@@ -331,11 +335,13 @@ impl Model {
     }
 }
 
-/// How far a tip pose is from a goal, for choosing starts: the position
-/// error plus `weight` per radian of orientation error.
-fn closeness(goal: &Goal, tip: &Isometry3<f64>, weight: f64) -> f64 {
-    let (pe, oe) = goal.errors(tip);
-    pe + weight * oe
+impl Model {
+    /// How far a tip pose is from a goal, for choosing starts: the position
+    /// error plus [`Model::closeness_weight`] per radian of orientation error.
+    fn closeness(&self, goal: &Goal, tip: &Isometry3<f64>) -> f64 {
+        let (pe, oe) = goal.errors(tip);
+        pe + self.closeness_weight * oe
+    }
 }
 
 /// Reusable inverse-kinematics solver for one chain and obstacle set (see the
@@ -431,7 +437,6 @@ impl Solver {
         let mut graph_settings = settings.graph.clone();
         graph_settings.margin += settings.margin;
         let model = Model {
-            chain,
             obstacles: obstacles.to_vec(),
             spheres,
             collision,
@@ -441,6 +446,8 @@ impl Solver {
             pool_size: (settings.start_pool, settings.start_pool_draws),
             pool_margin: settings.margin,
             pool: OnceLock::new(),
+            closeness_weight: 0.3 * chain.reach() / std::f64::consts::PI,
+            chain,
         };
         Solver {
             model: Arc::new(model),
@@ -525,8 +532,9 @@ impl Solver {
     /// beyond the fourth are not recomputed per candidate.
     ///
     /// Among obstacles: the [neutral](Chain::neutral) configuration with the
-    /// first joint turned to face the goal (a start close to the goal pose
-    /// more often leads the first attempt into the obstacles there).
+    /// first joint turned to face the goal (there the first attempt from the
+    /// closest candidate solved fewer goals on most bundled and reference
+    /// scenes).
     pub fn start_for(&self, goal: &Goal) -> Vec<f64> {
         let chain = self.chain();
         let n = chain.dof();
@@ -553,7 +561,6 @@ impl Solver {
             }
             f * distal
         };
-        let weight = 0.3 * chain.reach() / std::f64::consts::PI;
         let first = &chain.joints[0];
         let axis = first.axis.into_inner();
         let perp = |v: Vector3<f64>| v - axis * axis.dot(&v);
@@ -582,7 +589,7 @@ impl Solver {
                 base[0] += axis.dot(&now.cross(&target)).atan2(now.dot(&target));
                 chain.clamp(&mut base);
             }
-            let score = closeness(goal, &tip_at(&base), weight);
+            let score = self.model.closeness(goal, &tip_at(&base));
             if score < best.0 {
                 best = (score, base.clone());
             }
@@ -730,13 +737,12 @@ impl Solver {
         }
         let pool = model.pool();
         if k == 0 {
-            let weight = 0.3 * model.chain.reach() / std::f64::consts::PI;
             self.pool_order.clear();
             self.pool_order.extend(
                 pool.tips
                     .iter()
                     .enumerate()
-                    .map(|(i, tip)| (closeness(goal, tip, weight), i)),
+                    .map(|(i, tip)| (model.closeness(goal, tip), i)),
             );
             // Ties keep the pool's order: deterministic.
             self.pool_order.sort_by(|a, b| a.0.total_cmp(&b.0));

@@ -97,6 +97,9 @@ struct PipelineArgs {
     /// Most attempts per goal (overrides a scene's `restarts`).
     #[arg(long)]
     attempts: Option<usize>,
+    /// Weight of the joint-limit terms in the distance model (default 0.4).
+    #[arg(long, value_parser = positive)]
+    limit_weight: Option<f64>,
     /// Wall-clock budget per goal in milliseconds (overrides a scene's
     /// `time_budget_ms`; 0: no budget, attempts only).
     #[arg(long, value_parser = budget_ms)]
@@ -115,8 +118,11 @@ impl PipelineArgs {
         if let Some(n) = self.attempts {
             s.max_attempts = n;
         }
-        if let Some(Some(b)) = self.overrides().time_budget {
-            s.time_budget = Some(b);
+        if let Some(w) = self.limit_weight {
+            s.graph.limit_weight = w;
+        }
+        if let Some(budget) = self.overrides().time_budget {
+            s.time_budget = budget;
         }
         s
     }
@@ -218,6 +224,14 @@ fn budget_ms(text: &str) -> Result<std::time::Duration, String> {
         .ok()
         .and_then(|ms| std::time::Duration::try_from_secs_f64(ms / 1e3).ok())
         .ok_or_else(|| format!("expected milliseconds between 0 and 1e21, got {text:?}"))
+}
+
+/// A finite number > 0, for `--limit-weight`.
+fn positive(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
+        _ => Err(format!("expected a number > 0, got {text:?}")),
+    }
 }
 
 fn pct(x: f64) -> String {
