@@ -21,7 +21,7 @@ use crate::graph::{Edge, GoalKind, Graph, GraphSettings, Sphere};
 use crate::polish::{ContactSource, PolishReport, PolishSettings, Polisher};
 use crate::recover;
 use crate::riemannian::{self, Anchors, Cost, Report, TrustRegionSettings, Workspace};
-use crate::robot::Chain;
+use crate::robot::{Chain, ChainKind};
 use crate::scene::{Goal, Obstacle};
 
 /// Settings of the pipeline. Graph, collision and start-pool settings (and
@@ -36,7 +36,11 @@ pub struct Settings {
     /// The point model's settings.
     pub graph: GraphSettings,
     /// Put the obstacles into the distance model (lower bounds on link
-    /// points); without it they are only checked afterwards.
+    /// points); without it they are only checked afterwards. Used only where
+    /// the chain has more joints than the goal constrains: a non-redundant
+    /// arm's solutions are isolated, which the bounds cannot move, only
+    /// surround with local minima (measured on the UR10 in the bundled
+    /// icosahedron scene: 14.5 attempts a goal with the bounds, 8.9 without).
     pub obstacle_model: bool,
     /// Radius (metres) of the balls that cover boxes and capsules in the
     /// distance model, at the least.
@@ -220,6 +224,11 @@ impl Failures {
         .collect()
     }
 
+    /// Only the collision check failed.
+    fn collision_only(&self) -> bool {
+        self.collision && self.pose() == 0
+    }
+
     fn pose(&self) -> usize {
         self.position as usize + self.orientation as usize + self.limits as usize
     }
@@ -369,6 +378,8 @@ pub struct Solver {
     q: Vec<f64>,
     q_start: Vec<f64>,
     x_aligned: Vec<f64>,
+    /// The angles before a polish that may be retried.
+    q_polish: Vec<f64>,
     /// Start pool entries by closeness to the current goal.
     pool_order: Vec<(f64, usize)>,
     polisher: Polisher,
@@ -460,6 +471,7 @@ impl Solver {
             q: vec![0.0; n],
             q_start: vec![0.0; n],
             x_aligned: Vec::new(),
+            q_polish: Vec::new(),
             pool_order: Vec::new(),
             polisher,
         }
@@ -667,10 +679,12 @@ impl Solver {
                 }
             }
             attempts += 1;
-            // Attempts alternate: the free-space graph first (cheap, and
-            // polish keeps the exact clearances), then the one with the
-            // obstacle bounds, which steers the points around obstacles.
-            let with_obstacles = attempts % 2 == 0 && !model.spheres.is_empty();
+            // Attempts of a redundant chain alternate: the free-space graph
+            // first (cheap, and polish keeps the exact clearances), then the
+            // one with the obstacle bounds, which steers the points around
+            // obstacles.
+            let with_obstacles =
+                attempts % 2 == 0 && !model.spheres.is_empty() && redundant(chain, goal);
             let (a, report) = self.attempt(&model, goal, with_obstacles);
             iterations += report.iterations;
             inner += report.inner_iterations;
@@ -805,6 +819,7 @@ impl Solver {
             self.settings.polish_probe_among_obstacles
         };
         let chunk = if polish && probe > 0 { probe } else { budget };
+        let restarts = self.settings.max_attempts > 1;
         let mut total: Option<Report> = None;
         // Iterations and cost where the current stall window began.
         let mut mark = (0, f64::INFINITY);
@@ -830,9 +845,8 @@ impl Solver {
             // minimum: give the budget to the next start instead.
             let mut stalled = false;
             if sum.iterations >= mark.0 + self.settings.stall_window.max(1) {
-                stalled = chunk < budget
-                    && self.settings.max_attempts > 1
-                    && report.cost > self.settings.stall_ratio * mark.1;
+                stalled =
+                    chunk < budget && restarts && report.cost > self.settings.stall_ratio * mark.1;
                 mark = (sum.iterations, report.cost);
             }
             let finished =
@@ -862,7 +876,10 @@ impl Solver {
                 let p = self.probe(model, goal);
                 if p.converged {
                     let a = self.verify(model, goal, Some(sum), residual, Some(p));
-                    if a.failures.none() {
+                    // A precise answer in collision ends the attempt too where
+                    // another follows: the next start costs less than going
+                    // on from here.
+                    if a.failures.none() || a.failures.collision_only() && restarts {
                         return (a, sum);
                     }
                 }
@@ -876,7 +893,9 @@ impl Solver {
             let early = report.stop == riemannian::Stop::Cost
                 && tr.cost_tolerance > strict
                 && sum.iterations < budget;
-            if early && !(a.failures.none() && polished.is_none_or(|p| p.converged)) {
+            // An answer that only collides stays one there.
+            let precise = a.failures.none() && polished.is_none_or(|p| p.converged);
+            if early && !precise && !(a.failures.collision_only() && restarts) {
                 tr.cost_tolerance = strict;
                 continue;
             }
@@ -888,19 +907,59 @@ impl Solver {
     /// `polish_probe_steps` of them.
     fn probe(&mut self, model: &Model, goal: &Goal) -> PolishReport {
         let mut ps = self.settings.polish_settings.clone();
-        ps.margin = self.settings.margin;
         ps.qp = crate::polish::QpMode::Never;
         ps.max_steps = self.settings.polish_probe_steps;
-        let contacts = model.collision.as_ref().map(|c| c as &dyn ContactSource);
-        self.polisher
-            .polish(&model.chain, goal, &mut self.q, contacts, &ps)
+        let contacts = redundant(&model.chain, goal);
+        self.polish_with(model, goal, ps, contacts)
     }
 
-    /// Polishes `self.q` towards `goal` with the QP.
+    /// Polishes `self.q` towards `goal` with the QP. A non-redundant chain
+    /// polishes without contacts first; where that lands in collision from a
+    /// clear start, it polishes again with them, so that polish never trades
+    /// a clear answer for one in collision.
     fn polish(&mut self, model: &Model, goal: &Goal) -> PolishReport {
-        let mut ps = self.settings.polish_settings.clone();
+        let ps = self.settings.polish_settings.clone();
+        let Some(col) = model.collision.as_ref() else {
+            return self.polish_with(model, goal, ps, false);
+        };
+        if redundant(&model.chain, goal) {
+            return self.polish_with(model, goal, ps, true);
+        }
+        let chain = &model.chain;
+        let margin = self.settings.margin;
+        let clear = |q: &[f64], frames: &mut Vec<Isometry3<f64>>| {
+            chain.body_frames(q, frames);
+            col.clearance(chain, frames)
+                .is_none_or(|c| c.distance >= margin)
+        };
+        self.q_polish.clone_from(&self.q);
+        let report = self.polish_with(model, goal, ps.clone(), false);
+        if clear(&self.q, &mut self.frames) || !clear(&self.q_polish, &mut self.frames) {
+            return report;
+        }
+        self.q.clone_from(&self.q_polish);
+        self.polish_with(model, goal, ps, true)
+    }
+
+    /// Polishes `self.q` with `ps` (its margin replaced by the solver's), the
+    /// contacts as constraints or not. Probes and the first polish of a
+    /// non-redundant chain leave them out: its solution is isolated, polish
+    /// cannot steer it past an obstacle, and parry judges where it lands (UR10
+    /// in the bundled cube, icosahedron and reference scenes: 2.5× less work
+    /// for the same success).
+    fn polish_with(
+        &mut self,
+        model: &Model,
+        goal: &Goal,
+        mut ps: PolishSettings,
+        contacts: bool,
+    ) -> PolishReport {
         ps.margin = self.settings.margin;
-        let contacts = model.collision.as_ref().map(|c| c as &dyn ContactSource);
+        let contacts = model
+            .collision
+            .as_ref()
+            .filter(|_| contacts)
+            .map(|c| c as &dyn ContactSource);
         self.polisher
             .polish(&model.chain, goal, &mut self.q, contacts, &ps)
     }
@@ -940,6 +999,19 @@ impl Solver {
             polish,
         }
     }
+}
+
+/// Whether `chain` has more joints than `goal` constrains: only then do its
+/// solutions form families that obstacles can push along.
+fn redundant(chain: &Chain, goal: &Goal) -> bool {
+    let constrained = match (chain.kind, goal) {
+        (ChainKind::Planar, Goal::Pose(_)) => 3,
+        (ChainKind::Planar, _) => 2,
+        (_, Goal::Pose(_)) => 6,
+        (_, Goal::Aim { .. }) => 5,
+        (_, Goal::Position(_)) => 3,
+    };
+    chain.dof() > constrained
 }
 
 /// Balls covering `obstacle`: of radius `radius` or, where that would take

@@ -159,8 +159,28 @@ pub struct Workspace {
     mask: Vec<f64>,
     z: Vec<f64>,
     blocks: Vec<f64>,
-    /// Bounds active at the current point (the Hessian only needs these).
+    /// The Hessian's data at the current point.
+    lin: Linearization,
+}
+
+/// What the Hessian needs of a point set, computed once per point and reused
+/// by every Hessian-vector product there ([`Cost::linearize`]): for each known
+/// distance and each active bound the difference vector and the residual, and
+/// the indices of the active bounds.
+#[derive(Clone, Debug, Default)]
+pub struct Linearization {
+    /// Bounds active at the point (violated: the only ones with a Hessian).
     active: Vec<u32>,
+    /// `dim + 1` numbers per known distance, then per active bound: the
+    /// difference of the two ends and the residual.
+    terms: Vec<f64>,
+}
+
+impl Linearization {
+    /// The indices of the bounds active at the linearised point.
+    pub fn active(&self) -> &[u32] {
+        &self.active
+    }
 }
 
 impl Workspace {
@@ -294,42 +314,53 @@ impl Cost<'_> {
         }
     }
 
-    /// Euclidean Hessian of the cost at `x` applied to `xi`, into `out`.
+    /// Euclidean Hessian of the cost at `x` applied to `xi`, into `out`
+    /// (allocates; many products at one point go through
+    /// [`Cost::linearize`] and [`Cost::hess_vec_at`]).
     pub fn hess_vec(&self, x: &[f64], xi: &[f64], out: &mut [f64]) {
-        let mut active = Vec::new();
-        self.active_bounds(x, &mut active);
-        self.hess_vec_active(x, xi, out, &active);
+        let mut lin = Linearization::default();
+        self.linearize(x, &mut lin);
+        self.hess_vec_at(x, &lin, xi, out);
     }
 
-    /// The indices of the bounds active at `x` (violated: the only ones with
-    /// a Hessian), into `out`.
-    pub fn active_bounds(&self, x: &[f64], out: &mut Vec<u32>) {
-        out.clear();
-        let k = self.graph.dim;
-        for (i, b) in self.graph.bounds.iter().enumerate() {
-            let mut d2 = 0.0;
-            for c in 0..k {
-                let (mut pu, mut pv) = (0.0, 0.0);
-                for (j, w) in b.u.terms() {
-                    pu += w * x[j * k + c];
-                }
-                for (j, w) in b.v.terms() {
-                    pv += w * x[j * k + c];
-                }
-                d2 += (pu - pv) * (pu - pv);
-            }
-            if b.d2 - d2 > 0.0 {
-                out.push(i as u32);
-            }
+    /// The data every Hessian-vector product at `x` shares, into `lin`.
+    pub fn linearize(&self, x: &[f64], lin: &mut Linearization) {
+        match self.graph.dim {
+            2 => self.linearize_k::<2>(x, lin),
+            _ => self.linearize_k::<3>(x, lin),
         }
     }
 
-    /// [`Cost::hess_vec`] with the active bounds at `x` given
-    /// ([`Cost::active_bounds`]).
-    pub fn hess_vec_active(&self, x: &[f64], xi: &[f64], out: &mut [f64], active: &[u32]) {
+    /// Euclidean Hessian of the cost at `x` applied to `xi`, into `out`;
+    /// `lin` is [`Cost::linearize`] at the same `x`.
+    pub fn hess_vec_at(&self, x: &[f64], lin: &Linearization, xi: &[f64], out: &mut [f64]) {
         match self.graph.dim {
-            2 => self.hess_k::<2>(x, xi, out, active),
-            _ => self.hess_k::<3>(x, xi, out, active),
+            2 => self.hess_k::<2>(x, lin, xi, out),
+            _ => self.hess_k::<3>(x, lin, xi, out),
+        }
+    }
+
+    fn linearize_k<const K: usize>(&self, x: &[f64], lin: &mut Linearization) {
+        lin.active.clear();
+        lin.terms.clear();
+        for e in self.graph.edges.iter().chain(self.extra) {
+            let d = sub::<K>(x, e.u as usize, e.v as usize);
+            lin.terms.extend_from_slice(&d);
+            lin.terms.push(dot(&d, &d) - e.d2);
+        }
+        for (i, b) in self.graph.bounds.iter().enumerate() {
+            let pu = combo_at::<K>(x, &b.u);
+            let pv = combo_at::<K>(x, &b.v);
+            let mut d = [0.0; K];
+            for c in 0..K {
+                d[c] = pu[c] - pv[c];
+            }
+            let r = b.d2 - dot(&d, &d);
+            if r > 0.0 {
+                lin.active.push(i as u32);
+                lin.terms.extend_from_slice(&d);
+                lin.terms.push(r);
+            }
         }
     }
 
@@ -479,44 +510,47 @@ impl Cost<'_> {
     }
 
     #[allow(clippy::needless_range_loop)]
-    fn hess_k<const K: usize>(&self, x: &[f64], xi: &[f64], out: &mut [f64], active: &[u32]) {
+    fn hess_k<const K: usize>(&self, x: &[f64], lin: &Linearization, xi: &[f64], out: &mut [f64]) {
         out.fill(0.0);
-        for e in self.graph.edges.iter().chain(self.extra) {
+        let edges = self.graph.edges.len() + self.extra.len();
+        let (known, bounds) = lin.terms.split_at(edges * (K + 1));
+        for (e, t) in self
+            .graph
+            .edges
+            .iter()
+            .chain(self.extra)
+            .zip(known.chunks_exact(K + 1))
+        {
             let (u, v) = (e.u as usize, e.v as usize);
-            let d = sub::<K>(x, u, v);
             let s = sub::<K>(xi, u, v);
-            let r = dot(&d, &d) - e.d2;
-            let dr = 2.0 * dot(&d, &s);
+            let (d, r) = (&t[..K], t[K]);
+            let mut ds = 0.0;
             for c in 0..K {
-                let h = 2.0 * dr * d[c] + 2.0 * r * s[c];
+                ds += d[c] * s[c];
+            }
+            for c in 0..K {
+                let h = 4.0 * ds * d[c] + 2.0 * r * s[c];
                 out[u * K + c] += h;
                 out[v * K + c] -= h;
             }
         }
-        for &i in active {
+        for (&i, t) in lin.active.iter().zip(bounds.chunks_exact(K + 1)) {
             let b = &self.graph.bounds[i as usize];
-            let pu = combo_at::<K>(x, &b.u);
-            let pv = combo_at::<K>(x, &b.v);
-            let mut d = [0.0; K];
+            let su = combo_at::<K>(xi, &b.u);
+            let sv = combo_at::<K>(xi, &b.v);
+            let (d, r) = (&t[..K], t[K]);
+            let mut ds = 0.0;
+            let mut s = [0.0; K];
             for c in 0..K {
-                d[c] = pu[c] - pv[c];
+                s[c] = su[c] - sv[c];
+                ds += d[c] * s[c];
             }
-            let r = b.d2 - dot(&d, &d);
-            if r > 0.0 {
-                let su = combo_at::<K>(xi, &b.u);
-                let sv = combo_at::<K>(xi, &b.v);
-                let mut s = [0.0; K];
-                for c in 0..K {
-                    s[c] = su[c] - sv[c];
-                }
-                let dr = -2.0 * dot(&d, &s);
-                let mut h = [0.0; K];
-                for c in 0..K {
-                    h[c] = b.weight * (-2.0 * dr * d[c] - 2.0 * r * s[c]);
-                }
-                add_combo(out, &b.u, &h, 1.0);
-                add_combo(out, &b.v, &h, -1.0);
+            let mut h = [0.0; K];
+            for c in 0..K {
+                h[c] = b.weight * (4.0 * ds * d[c] - 2.0 * r * s[c]);
             }
+            add_combo(out, &b.u, &h, 1.0);
+            add_combo(out, &b.v, &h, -1.0);
         }
         for ch in &self.graph.chirals {
             let (det, grad) = det_grad::<K>(x, &ch.idx);
@@ -719,7 +753,7 @@ pub fn solve(
 
     let mut radius = settings.initial_radius;
     let mut f = cost.eval(x, Some(&mut ws.g));
-    cost.active_bounds(x, &mut ws.active);
+    cost.linearize(x, &mut ws.lin);
     project(x, &mut ws.g, &ws.mask);
     let mut gnorm = vdot(&ws.g, &ws.g).sqrt();
     let mut iterations = 0;
@@ -763,7 +797,7 @@ pub fn solve(
         let mut on_boundary = false;
         for _ in 0..settings.max_inner {
             inner_total += 1;
-            cost.hess_vec_active(x, &ws.delta, &mut ws.h_delta, &ws.active);
+            cost.hess_vec_at(x, &ws.lin, &ws.delta, &mut ws.h_delta);
             project(x, &mut ws.h_delta, &ws.mask);
             let d_hd = vdot(&ws.delta, &ws.h_delta);
             let alpha = z_r / d_hd;
@@ -823,7 +857,7 @@ pub fn solve(
         if rho > settings.accept_ratio {
             x.copy_from_slice(&ws.trial);
             f = cost.eval(x, Some(&mut ws.g));
-            cost.active_bounds(x, &mut ws.active);
+            cost.linearize(x, &mut ws.lin);
             project(x, &mut ws.g, &ws.mask);
             gnorm = vdot(&ws.g, &ws.g).sqrt();
         }

@@ -160,7 +160,7 @@ fn warm_start_tracks_a_moving_goal() {
     }
     assert!(
         warm >= 38,
-        "only {warm}/40 steps were answered by polish alone"
+        "only {warm}/100 steps were answered by polish alone"
     );
 }
 
@@ -217,4 +217,37 @@ fn polish_and_restarts_can_be_switched_off() {
     if b.status == Status::Solved {
         assert!(b.position_error <= 1e-6);
     }
+}
+
+#[test]
+fn polish_keeps_what_a_single_edm_attempt_solves_on_a_non_redundant_arm() {
+    // The UR10 polishes without contact constraints first (its solutions are
+    // isolated); where that lands in collision from a clear start, it must
+    // fall back to the constrained polish, so that adding polish to one
+    // attempt never solves fewer goals.
+    let scene = Scene::load("scenes/ur10-cube.toml").unwrap();
+    let rg = scene.random_goals.expect("random goals");
+    let base = eval::scene_settings(&scene, &Settings::default(), &eval::Overrides::default());
+    let one = |polish: bool| {
+        let mut s = base.clone();
+        s.polish = polish;
+        s.max_attempts = 1;
+        s.time_budget = None;
+        s
+    };
+    let mut edm = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, one(false));
+    let goals = eval::random_goals(&mut edm, 100, rg.seed, 200_000);
+    let with_polish = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, one(true));
+    let solved = |solver: &Solver| {
+        let sols = solve_all(solver, &goals, 1);
+        for (goal, sol) in goals.iter().zip(&sols) {
+            if sol.status == Status::Solved {
+                check(&scene, solver, goal, sol);
+            }
+        }
+        sols.iter().filter(|s| s.status == Status::Solved).count()
+    };
+    let (a, b) = (solved(&edm), solved(&with_polish));
+    assert!(a > 0, "some goals solved in one attempt");
+    assert!(b >= a, "EDM {a}/100, EDM + polish {b}/100");
 }
