@@ -820,6 +820,7 @@ impl Solver {
         };
         let chunk = if polish && probe > 0 { probe } else { budget };
         let restarts = self.settings.max_attempts > 1;
+        let give_up = restarts && !redundant(chain, goal);
         let mut total: Option<Report> = None;
         // Iterations and cost where the current stall window began.
         let mut mark = (0, f64::INFINITY);
@@ -876,10 +877,11 @@ impl Solver {
                 let p = self.probe(model, goal);
                 if p.converged {
                     let a = self.verify(model, goal, Some(sum), residual, Some(p));
-                    // A precise answer in collision ends the attempt too where
-                    // another follows: the next start costs less than going
-                    // on from here.
-                    if a.failures.none() || a.failures.collision_only() && restarts {
+                    // A non-redundant chain's precise answer in collision
+                    // ends the attempt too where another follows: the next
+                    // start costs less than going on from here (a redundant
+                    // one's solve may still move along its solutions).
+                    if a.failures.none() || a.failures.collision_only() && give_up {
                         return (a, sum);
                     }
                 }
@@ -904,19 +906,22 @@ impl Solver {
     }
 
     /// A cheap polish of `self.q`: the closed-form steps only, at most
-    /// `polish_probe_steps` of them.
+    /// `polish_probe_steps` of them, without contact constraints (parry judges
+    /// the answer; against probes with them: 10 % less work on the Panda and
+    /// iiwa14 scenes, as many or fewer attempts).
     fn probe(&mut self, model: &Model, goal: &Goal) -> PolishReport {
         let mut ps = self.settings.polish_settings.clone();
         ps.qp = crate::polish::QpMode::Never;
         ps.max_steps = self.settings.polish_probe_steps;
-        let contacts = redundant(&model.chain, goal);
-        self.polish_with(model, goal, ps, contacts)
+        self.polish_with(model, goal, ps, false)
     }
 
     /// Polishes `self.q` towards `goal` with the QP. A non-redundant chain
     /// polishes without contacts first; where that lands in collision from a
     /// clear start, it polishes again with them, so that polish never trades
-    /// a clear answer for one in collision.
+    /// a clear answer for one in collision (UR10 in the bundled cube,
+    /// icosahedron and reference scenes: 2.5× less work for the same
+    /// success than with contacts throughout).
     fn polish(&mut self, model: &Model, goal: &Goal) -> PolishReport {
         let ps = self.settings.polish_settings.clone();
         let Some(col) = model.collision.as_ref() else {
@@ -944,9 +949,7 @@ impl Solver {
     /// Polishes `self.q` with `ps` (its margin replaced by the solver's), the
     /// contacts as constraints or not. Probes and the first polish of a
     /// non-redundant chain leave them out: its solution is isolated, polish
-    /// cannot steer it past an obstacle, and parry judges where it lands (UR10
-    /// in the bundled cube, icosahedron and reference scenes: 2.5× less work
-    /// for the same success).
+    /// cannot steer it past an obstacle, and parry judges where it lands.
     fn polish_with(
         &mut self,
         model: &Model,
