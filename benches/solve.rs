@@ -9,7 +9,7 @@
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use edmik::eval::goal_of;
 use edmik::graph::{GoalKind, Graph, GraphSettings};
-use edmik::riemannian::Cost;
+use edmik::riemannian::{Cost, Linearization};
 use edmik::{Chain, Goal, Settings, Solver};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -124,7 +124,7 @@ fn kinematics(c: &mut Criterion) {
     }
 }
 
-/// Cost + gradient and one Hessian-vector product on planar-10/100/1000 with
+/// Cost + gradient, linearisation and one Hessian-vector product on planar-10/100/1000 with
 /// limits: time per known distance stays flat (linear cost per iteration).
 fn per_iteration(c: &mut Criterion) {
     let mut group = c.benchmark_group("iteration");
@@ -150,9 +150,18 @@ fn per_iteration(c: &mut Criterion) {
         group.bench_function(BenchmarkId::new("cost_grad/planar", n), |b| {
             b.iter(|| black_box(cost.eval(&x, Some(&mut g))))
         });
+        // As in the solver: linearised once per point, then many products.
+        let mut lin = Linearization::default();
+        cost.linearize(&x, &mut lin);
+        group.bench_function(BenchmarkId::new("linearize/planar", n), |b| {
+            b.iter(|| {
+                cost.linearize(&x, &mut lin);
+                black_box(lin.active().len())
+            })
+        });
         group.bench_function(BenchmarkId::new("hess_vec/planar", n), |b| {
             b.iter(|| {
-                cost.hess_vec(&x, &xi, &mut h);
+                cost.hess_vec_at(&x, &lin, &xi, &mut h);
                 black_box(h[0])
             })
         });
