@@ -231,6 +231,10 @@ impl Polisher {
             tol_gap_abs: 1e-7,
             tol_gap_rel: 1e-7,
             tol_feas: 1e-7,
+            // Likewise clarabel's own iterative refinement of each KKT
+            // solve: without it, 10 % less work on the Panda and iiwa14
+            // scenes, the same answers.
+            iterative_refinement_enable: false,
             ..DefaultSettings::default()
         };
         Polisher {
