@@ -330,11 +330,7 @@ impl Model {
                 }
                 chain.random_config_into(&mut rng, &mut q);
                 chain.body_frames(&q, &mut frames);
-                let clear = self.collision.as_ref().is_none_or(|col| {
-                    col.clearance(chain, &frames)
-                        .is_none_or(|c| c.distance >= margin)
-                });
-                if clear {
+                if self.clear(&frames, margin) {
                     pool.q.extend_from_slice(&q);
                     pool.tips.push(chain.tip_pose(&frames));
                 }
@@ -345,6 +341,15 @@ impl Model {
 }
 
 impl Model {
+    /// Whether the chain at body poses `frames` keeps `margin` from every
+    /// obstacle (true without obstacles).
+    fn clear(&self, frames: &[Isometry3<f64>], margin: f64) -> bool {
+        self.collision.as_ref().is_none_or(|col| {
+            col.clearance(&self.chain, frames)
+                .is_none_or(|c| c.distance >= margin)
+        })
+    }
+
     /// How far a tip pose is from a goal, for choosing starts: the position
     /// error plus [`Model::closeness_weight`] per radian of orientation error.
     fn closeness(&self, goal: &Goal, tip: &Isometry3<f64>) -> f64 {
@@ -775,12 +780,11 @@ impl Solver {
         let chain = &model.chain;
         for _ in 0..16 {
             chain.random_config_into(rng, &mut self.q);
-            let Some(col) = &model.collision else { return };
+            if model.collision.is_none() {
+                return;
+            }
             chain.body_frames(&self.q, &mut self.frames);
-            if col
-                .clearance(chain, &self.frames)
-                .is_none_or(|c| c.distance >= self.settings.margin)
-            {
+            if model.clear(&self.frames, self.settings.margin) {
                 return;
             }
         }
@@ -924,22 +928,18 @@ impl Solver {
     /// success than with contacts throughout).
     fn polish(&mut self, model: &Model, goal: &Goal) -> PolishReport {
         let ps = self.settings.polish_settings.clone();
-        let Some(col) = model.collision.as_ref() else {
-            return self.polish_with(model, goal, ps, false);
-        };
-        if redundant(&model.chain, goal) {
+        if model.collision.is_none() || redundant(&model.chain, goal) {
             return self.polish_with(model, goal, ps, true);
         }
-        let chain = &model.chain;
-        let margin = self.settings.margin;
-        let clear = |q: &[f64], frames: &mut Vec<Isometry3<f64>>| {
-            chain.body_frames(q, frames);
-            col.clearance(chain, frames)
-                .is_none_or(|c| c.distance >= margin)
-        };
+        let (chain, margin) = (&model.chain, self.settings.margin);
         self.q_polish.clone_from(&self.q);
         let report = self.polish_with(model, goal, ps.clone(), false);
-        if clear(&self.q, &mut self.frames) || !clear(&self.q_polish, &mut self.frames) {
+        chain.body_frames(&self.q, &mut self.frames);
+        if model.clear(&self.frames, margin) {
+            return report;
+        }
+        chain.body_frames(&self.q_polish, &mut self.frames);
+        if !model.clear(&self.frames, margin) {
             return report;
         }
         self.q.clone_from(&self.q_polish);

@@ -249,6 +249,19 @@ fn combo_at<const K: usize>(x: &[f64], c: &crate::graph::Combo) -> [f64; K] {
     p
 }
 
+/// A bound's difference vector at `x` and by how much it is violated
+/// (`d2 − ‖d‖²`, positive where the bound is active).
+#[inline]
+fn violation<const K: usize>(x: &[f64], b: &crate::graph::Bound) -> ([f64; K], f64) {
+    let pu = combo_at::<K>(x, &b.u);
+    let pv = combo_at::<K>(x, &b.v);
+    let mut d = [0.0; K];
+    for c in 0..K {
+        d[c] = pu[c] - pv[c];
+    }
+    (d, b.d2 - dot(&d, &d))
+}
+
 #[inline]
 fn add_combo<const K: usize>(out: &mut [f64], c: &crate::graph::Combo, v: &[f64; K], sign: f64) {
     for (i, w) in c.terms() {
@@ -349,13 +362,7 @@ impl Cost<'_> {
             lin.terms.push(dot(&d, &d) - e.d2);
         }
         for (i, b) in self.graph.bounds.iter().enumerate() {
-            let pu = combo_at::<K>(x, &b.u);
-            let pv = combo_at::<K>(x, &b.v);
-            let mut d = [0.0; K];
-            for c in 0..K {
-                d[c] = pu[c] - pv[c];
-            }
-            let r = b.d2 - dot(&d, &d);
+            let (d, r) = violation::<K>(x, b);
             if r > 0.0 {
                 lin.active.push(i as u32);
                 lin.terms.extend_from_slice(&d);
@@ -393,13 +400,8 @@ impl Cost<'_> {
             add(blocks, v, 4.0, &d);
         }
         for b in &self.graph.bounds {
-            let pu = combo_at::<K>(x, &b.u);
-            let pv = combo_at::<K>(x, &b.v);
-            let mut d = [0.0; K];
-            for c in 0..K {
-                d[c] = pu[c] - pv[c];
-            }
-            if b.d2 - dot(&d, &d) > 0.0 {
+            let (d, r) = violation::<K>(x, b);
+            if r > 0.0 {
                 for (i, w) in b.u.terms().chain(b.v.terms()) {
                     add(blocks, i, 4.0 * b.weight * w * w, &d);
                 }
@@ -474,13 +476,7 @@ impl Cost<'_> {
             }
         }
         for b in &self.graph.bounds {
-            let pu = combo_at::<K>(x, &b.u);
-            let pv = combo_at::<K>(x, &b.v);
-            let mut d = [0.0; K];
-            for c in 0..K {
-                d[c] = pu[c] - pv[c];
-            }
-            let r = b.d2 - dot(&d, &d);
+            let (d, r) = violation::<K>(x, b);
             if r > 0.0 {
                 f += 0.5 * b.weight * r * r;
                 if let Some(g) = g.as_deref_mut() {
