@@ -69,10 +69,20 @@ pub struct Settings {
     pub polish_probe_steps: usize,
     /// With probes and more than one attempt, an attempt stops when
     /// `stall_window` iterations leave the cost above this fraction of what
-    /// it was (a local minimum: the next start gets the budget).
+    /// it was (a local minimum: the next start gets the budget). A stalled
+    /// attempt's angles get a probe, and the full polish only where the probe
+    /// ends within [`Settings::stall_polish_within`] of the goal. Measured
+    /// with callgrind against 0.9 and 5 iterations with the full polish on
+    /// every stalled attempt: 47 % less work on six arms of the free-space
+    /// suite, 35 % on the UR10 scenes and the reference scenes; one goal of
+    /// the PUMA 560's 1000 (two joints within 0.07 rad of their limits) is no
+    /// longer solved precisely.
     pub stall_ratio: f64,
     /// See `stall_ratio`.
     pub stall_window: usize,
+    /// Pose error (metres, and radians) within which a stalled attempt's
+    /// probe is followed by the full polish (see `stall_ratio`).
+    pub stall_polish_within: f64,
     /// The polish step's settings (its margin is replaced by `margin`).
     pub polish_settings: PolishSettings,
     /// Collision geometry settings.
@@ -131,8 +141,9 @@ impl Default for Settings {
             polish_probe: 1,
             polish_probe_among_obstacles: 2,
             polish_probe_steps: 20,
-            stall_ratio: 0.9,
-            stall_window: 5,
+            stall_ratio: 0.8,
+            stall_window: 3,
+            stall_polish_within: 0.01,
             polish_settings: PolishSettings::default(),
             collision: CollisionSettings::default(),
             margin: 0.0,
@@ -892,7 +903,16 @@ impl Solver {
                 self.q = saved;
                 continue;
             }
-            let polished = polish.then(|| self.polish(model, goal));
+            // A stalled solve sits in a local minimum, and the next start
+            // follows: a probe judges it, and the full polish runs only where
+            // the probe comes near the goal (see `Settings::stall_ratio`).
+            let polished = polish.then(|| {
+                let p = stalled.then(|| self.probe(model, goal));
+                match p {
+                    Some(p) if p.converged || !self.near(&p) => p,
+                    _ => self.polish(model, goal),
+                }
+            });
             let a = self.verify(model, goal, Some(sum), residual, polished);
             // Handed over too early: polish could not finish from there, so
             // the solve goes on to its own tolerance.
@@ -907,6 +927,13 @@ impl Solver {
             }
             return (a, sum);
         }
+    }
+
+    /// Whether a probe ended within [`Settings::stall_polish_within`] of the
+    /// goal.
+    fn near(&self, p: &PolishReport) -> bool {
+        let w = self.settings.stall_polish_within;
+        p.position_error <= w && p.orientation_error <= w
     }
 
     /// A cheap polish of `self.q`: the closed-form steps only, at most
