@@ -906,12 +906,12 @@ impl Solver {
             // A stalled solve sits in a local minimum, and the next start
             // follows: a probe judges it, and the full polish runs only where
             // the probe comes near the goal (see `Settings::stall_ratio`).
-            let polished = polish.then(|| {
-                let p = stalled.then(|| self.probe(model, goal));
-                match p {
-                    Some(p) if p.converged || !self.near(&p) => p,
-                    _ => self.polish(model, goal),
+            let near = self.settings.stall_polish_within;
+            let polished = polish.then(|| match stalled.then(|| self.probe(model, goal)) {
+                Some(p) if p.converged || p.position_error > near || p.orientation_error > near => {
+                    p
                 }
+                _ => self.polish(model, goal),
             });
             let a = self.verify(model, goal, Some(sum), residual, polished);
             // Handed over too early: polish could not finish from there, so
@@ -927,13 +927,6 @@ impl Solver {
             }
             return (a, sum);
         }
-    }
-
-    /// Whether a probe ended within [`Settings::stall_polish_within`] of the
-    /// goal.
-    fn near(&self, p: &PolishReport) -> bool {
-        let w = self.settings.stall_polish_within;
-        p.position_error <= w && p.orientation_error <= w
     }
 
     /// A cheap polish of `self.q`: the closed-form steps only, at most

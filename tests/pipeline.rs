@@ -160,7 +160,7 @@ fn warm_start_tracks_a_moving_goal() {
     }
     assert!(
         warm >= 38,
-        "only {warm}/100 steps were answered by polish alone"
+        "only {warm}/40 steps were answered by polish alone"
     );
 }
 
@@ -221,10 +221,10 @@ fn polish_and_restarts_can_be_switched_off() {
 
 #[test]
 fn polish_keeps_what_a_single_edm_attempt_solves_on_a_non_redundant_arm() {
-    // The UR10 polishes without contact constraints first (its solutions are
-    // isolated); where that lands in collision from a clear start, it must
-    // fall back to the constrained polish, so that adding polish to one
-    // attempt never solves fewer goals.
+    // The UR10 (isolated solutions) polishes without contact constraints,
+    // and a probe's precise answer in collision ends an attempt only where
+    // another attempt follows: with one attempt, adding polish must not
+    // solve fewer goals than the EDM solve alone.
     let scene = Scene::load("scenes/ur10-cube.toml").unwrap();
     let rg = scene.random_goals.expect("random goals");
     let base = eval::scene_settings(&scene, &Settings::default(), &eval::Overrides::default());
