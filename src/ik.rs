@@ -83,6 +83,12 @@ pub struct Settings {
     /// Pose error (metres, and radians) within which a stalled attempt's
     /// probe is followed by the full polish (see `stall_ratio`).
     pub stall_polish_within: f64,
+    /// Try the flips of an answer that reaches the goal but collides (the
+    /// elbow or wrist flipped: the same tip pose, another arm shape; see
+    /// [`Chain::flip`]), on chains with at most three flippable joints, every
+    /// combination of them. An answer's flips cost a few forward-kinematics
+    /// and parry queries, an attempt a few hundred.
+    pub flips: bool,
     /// The polish step's settings (its margin is replaced by `margin`).
     pub polish_settings: PolishSettings,
     /// Collision geometry settings.
@@ -144,6 +150,7 @@ impl Default for Settings {
             stall_ratio: 0.8,
             stall_window: 3,
             stall_polish_within: 0.01,
+            flips: true,
             polish_settings: PolishSettings::default(),
             collision: CollisionSettings::default(),
             margin: 0.0,
@@ -300,7 +307,15 @@ struct Model {
     /// Metres per radian of orientation error when starts are ranked by how
     /// close their tip comes to a goal: `0.3 · reach / π`.
     closeness_weight: f64,
+    /// The joints [`Chain::flip`] flips exactly, where an answer in
+    /// collision gets its flips tried (none where there are more than
+    /// [`MAX_FLIPS`] or without collision checks).
+    flips: Vec<usize>,
 }
+
+/// Most flippable joints whose flips, alone and combined, are tried on an
+/// answer in collision.
+const MAX_FLIPS: usize = 3;
 
 /// Collision-free configurations within limits and their tip poses.
 struct Pool {
@@ -396,6 +411,8 @@ pub struct Solver {
     x_aligned: Vec<f64>,
     /// The angles before a polish that may be retried.
     q_polish: Vec<f64>,
+    /// A precise answer in collision whose flips are being tried.
+    q_flip: Vec<f64>,
     /// Start pool entries by closeness to the current goal.
     pool_order: Vec<(f64, usize)>,
     polisher: Polisher,
@@ -461,6 +478,11 @@ impl Solver {
             Vec::new()
         };
         let polisher = Polisher::new(&chain);
+        let flips = if settings.flips && collision.is_some() {
+            Some(chain.flippable()).filter(|f| f.len() <= MAX_FLIPS)
+        } else {
+            None
+        };
         let mut graph_settings = settings.graph.clone();
         graph_settings.margin += settings.margin;
         let model = Model {
@@ -474,6 +496,7 @@ impl Solver {
             pool_margin: settings.margin,
             pool: OnceLock::new(),
             closeness_weight: 0.3 * chain.reach() / std::f64::consts::PI,
+            flips: flips.unwrap_or_default(),
             chain,
         };
         Solver {
@@ -488,6 +511,7 @@ impl Solver {
             q_start: vec![0.0; n],
             x_aligned: Vec::new(),
             q_polish: Vec::new(),
+            q_flip: Vec::new(),
             pool_order: Vec::new(),
             polisher,
         }
@@ -892,6 +916,7 @@ impl Solver {
                 let p = self.probe(model, goal);
                 if p.converged {
                     let a = self.verify(model, goal, Some(sum), residual, Some(p));
+                    let a = self.flipped(model, goal, a);
                     // A non-redundant chain's precise answer in collision
                     // ends the attempt too where another follows: the next
                     // start costs less than going on from here (a redundant
@@ -914,6 +939,7 @@ impl Solver {
                 _ => self.polish(model, goal),
             });
             let a = self.verify(model, goal, Some(sum), residual, polished);
+            let a = self.flipped(model, goal, a);
             // Handed over too early: polish could not finish from there, so
             // the solve goes on to its own tolerance.
             let early = report.stop == riemannian::Stop::Cost
@@ -927,6 +953,33 @@ impl Solver {
             }
             return (a, sum);
         }
+    }
+
+    /// An answer `a` (in `self.q`) that reaches the goal but collides: its
+    /// flips, alone and combined, and the first of them that passes every
+    /// check replaces it; else `a` stays.
+    fn flipped(&mut self, model: &Model, goal: &Goal, a: Attempt) -> Attempt {
+        if !a.failures.collision_only() || model.flips.is_empty() {
+            return a;
+        }
+        self.q_flip.clone_from(&self.q);
+        for mask in 1..1usize << model.flips.len() {
+            self.q.clone_from(&self.q_flip);
+            let mut exact = true;
+            for (bit, &j) in model.flips.iter().enumerate() {
+                if mask >> bit & 1 == 1 {
+                    exact &= model.chain.flip(&mut self.q, j, &mut self.frames);
+                }
+            }
+            if exact {
+                let f = self.verify(model, goal, a.report, a.residual, a.polish);
+                if f.failures.none() {
+                    return f;
+                }
+            }
+        }
+        self.q.clone_from(&self.q_flip);
+        a
     }
 
     /// A cheap polish of `self.q`: the closed-form steps only, at most

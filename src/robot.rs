@@ -617,6 +617,130 @@ impl Chain {
     pub fn shoulder(&self) -> Point3<f64> {
         Point3::from(self.joints[0].origin.translation.vector)
     }
+
+    /// Flips joint `j` of `q` in place: the elbow or wrist flip of an arm.
+    /// The axis of joint `j` is mirrored in the plane through the axes of
+    /// joints `j − 1` and `j + 1`, and those three angles change so that
+    /// every other axis, and every body beyond joint `j + 1`, stays where it
+    /// was: another configuration with the same tip pose. Each changed angle
+    /// moves by less than π, then by a whole turn where that brings it within
+    /// its limits. `frames` is a buffer of one frame per body.
+    ///
+    /// The flip exists where the two neighbouring axes lie in one plane at
+    /// every angle of joint `j`: both parallel to it (the elbow of a UR arm)
+    /// or both meeting it in one point (a spherical wrist); see
+    /// [`Chain::flippable`]. Returns whether the bodies beyond joint `j + 1`
+    /// ended where they were (within 1e-9 of the reach); false also where
+    /// `j` has no neighbour on each side or the two neighbouring axes are
+    /// one line.
+    ///
+    /// ```
+    /// use edmik::Chain;
+    /// let chain = Chain::planar(3);
+    /// let mut frames = vec![Default::default(); 4];
+    /// let mut q = [0.3, 0.8, -0.2];
+    /// assert!(chain.flip(&mut q, 1, &mut frames));
+    /// assert!((q[1] + 0.8).abs() < 1e-12); // the middle joint bends the other way
+    /// let (a, b) = (chain.fk(&[0.3, 0.8, -0.2]), chain.fk(&q));
+    /// assert!((a.translation.vector - b.translation.vector).norm() < 1e-12);
+    /// ```
+    pub fn flip(&self, q: &mut [f64], j: usize, frames: &mut [Isometry3<f64>]) -> bool {
+        if j == 0 || j + 1 >= self.dof() {
+            return false;
+        }
+        self.body_frames(q, frames);
+        let (a, u) = self.joint_axis(frames, j - 1);
+        let (b, v) = self.joint_axis(frames, j);
+        let (c, w) = self.joint_axis(frames, j + 1);
+        // Normal of the plane through the two neighbouring axes.
+        let cross = u.cross(&w);
+        let normal = if cross.norm() > 1e-9 {
+            cross
+        } else {
+            u.cross(&(c - a))
+        };
+        if normal.norm() < 1e-9 * self.reach().max(1.0) {
+            return false;
+        }
+        let normal = normal.normalize();
+        let mirror = |p: Point3<f64>| p - normal * (2.0 * normal.dot(&(p - a)));
+        let len = self.reach().max(1e-9);
+        let (old, before) = (q.to_vec(), frames[j + 2]);
+        // Turn joint j − 1 so that axis j lands on its mirror image, then
+        // joint j so that axis j + 1 returns, then joint j + 1 so that the
+        // next body returns.
+        let axis_j = [b, b + v * len];
+        q[j - 1] += turn(a, u, &axis_j, &axis_j.map(mirror));
+        let axis_next = [c, c + w * len];
+        self.body_frames(q, frames);
+        let (b, v) = self.joint_axis(frames, j);
+        let (c2, w2) = self.joint_axis(frames, j + 1);
+        q[j] += turn(b, v, &[c2, c2 + w2 * len], &axis_next);
+        self.body_frames(q, frames);
+        let (c, w) = self.joint_axis(frames, j + 1);
+        let corners = |f: &Isometry3<f64>| {
+            [Vector3::zeros(), Vector3::x(), Vector3::y(), Vector3::z()]
+                .map(|e| f * Point3::from(e * len))
+        };
+        q[j + 1] += turn(c, w, &corners(&frames[j + 2]), &corners(&before));
+        for k in j - 1..=j + 1 {
+            let (t, limits) = (&mut q[k], self.joints[k].limits);
+            *t = old[k] + wrap(*t - old[k]);
+            if let Some(l) = limits {
+                for shift in [std::f64::consts::TAU, -std::f64::consts::TAU] {
+                    if !l.contains(*t, 0.0) && l.contains(*t + shift, 0.0) {
+                        *t += shift;
+                    }
+                }
+            }
+        }
+        self.body_frames(q, frames);
+        let moved = corners(&frames[j + 2])
+            .iter()
+            .zip(corners(&before))
+            .map(|(p, o)| (p - o).norm())
+            .fold(0.0, f64::max);
+        moved <= 1e-9 * len
+    }
+
+    /// The joints that [`Chain::flip`] can flip in every configuration:
+    /// those it flips exactly in three fixed test configurations (the elbow
+    /// of a UR arm, a spherical wrist, every inner joint of a planar chain).
+    pub fn flippable(&self) -> Vec<usize> {
+        let n = self.dof();
+        let mut frames = vec![Isometry3::identity(); n + 1];
+        let tests: Vec<Vec<f64>> = (1..=3)
+            .map(|k| (0..n).map(|i| 0.37 * k as f64 + 0.61 * i as f64).collect())
+            .collect();
+        (1..n.saturating_sub(1))
+            .filter(|&j| {
+                tests.iter().all(|t| {
+                    let mut q = t.clone();
+                    self.flip(&mut q, j, &mut frames) && wrap(q[j] - t[j]).abs() > 1e-6
+                })
+            })
+            .collect()
+    }
+}
+
+/// The angle about the axis through `a` along unit `u` that best carries the
+/// points `from` onto `to` (closed-form one-dimensional Procrustes).
+fn turn(a: Point3<f64>, u: Vector3<f64>, from: &[Point3<f64>], to: &[Point3<f64>]) -> f64 {
+    let (mut s, mut c) = (0.0, 0.0);
+    for (p, t) in from.iter().zip(to) {
+        let (p, t) = (p - a, t - a);
+        let (p, t) = (p - u * u.dot(&p), t - u * u.dot(&t));
+        s += u.dot(&p.cross(&t));
+        c += p.dot(&t);
+    }
+    s.atan2(c)
+}
+
+/// `x` wrapped into (−π, π].
+fn wrap(x: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    let y = (x + PI).rem_euclid(TAU) - PI;
+    if y == -PI { PI } else { y }
 }
 
 impl Collider {

@@ -251,3 +251,41 @@ fn polish_keeps_what_a_single_edm_attempt_solves_on_a_non_redundant_arm() {
     assert!(a > 0, "some goals solved in one attempt");
     assert!(b >= a, "EDM {a}/100, EDM + polish {b}/100");
 }
+
+#[test]
+fn an_answer_in_collision_gets_its_elbow_flipped() {
+    // A ball on the elbow of one UR10 arm shape; the goal's other elbow shape
+    // is clear. One attempt from the blocked shape lands on it, and its flip
+    // is the answer; without flips the attempt stays in collision.
+    let chain = Chain::from_urdf_file("scenes/robots/ur10.urdf", "world", "ee_link").unwrap();
+    let clear = [0.3, -1.0, 1.2, -0.5, 1.1, 0.2];
+    let mut blocked = clear.to_vec();
+    let mut frames = vec![Isometry3::identity(); 7];
+    assert!(chain.flip(&mut blocked, 2, &mut frames));
+    chain.body_frames(&blocked, &mut frames);
+    let elbow = chain.joint_axis(&frames, 2).0;
+    let obstacles = [Obstacle::Sphere {
+        center: elbow,
+        radius: 0.1,
+    }];
+    let goal = Goal::Pose(chain.fk(&clear));
+    for flips in [true, false] {
+        let settings = Settings {
+            max_attempts: 1,
+            flips,
+            ..Settings::default()
+        };
+        let mut solver = Solver::with_obstacles(chain.clone(), &obstacles, settings);
+        let free = solver.clearance(&clear).unwrap().distance;
+        assert!(free > 0.05, "the test's clear shape has clearance {free}");
+        let sol = solver.solve_from(&goal, &blocked);
+        if flips {
+            assert_eq!(sol.status, Status::Solved);
+            assert!((sol.q[2] - clear[2]).abs() < 1e-6, "{:?}", sol.q);
+            assert!(sol.clearance.unwrap().distance > 0.05);
+            assert!(sol.position_error < 1e-6 && sol.orientation_error < 1e-6);
+        } else {
+            assert_eq!(sol.status, Status::NoCollisionFreeSolution);
+        }
+    }
+}

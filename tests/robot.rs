@@ -694,3 +694,97 @@ fn builtin_names() {
         assert!(Chain::builtin_by_name(bad).is_err(), "{bad}");
     }
 }
+
+/// World point of joint `j`'s origin and its unit axis at `q`.
+fn axis_at(chain: &Chain, q: &[f64], j: usize) -> (Point3<f64>, Vector3<f64>) {
+    let mut frames = vec![Isometry3::identity(); chain.dof() + 1];
+    chain.body_frames(q, &mut frames);
+    chain.joint_axis(&frames, j)
+}
+
+fn wrapped(x: f64) -> f64 {
+    (x + PI).rem_euclid(2.0 * PI) - PI
+}
+
+#[test]
+fn a_flip_mirrors_one_axis_and_keeps_the_tip() {
+    let ur10 = Chain::from_urdf_file("scenes/robots/ur10.urdf", "world", "ee_link").unwrap();
+    let mut rng = common::rng(31);
+    for chain in [ur10, Chain::planar(5)] {
+        let n = chain.dof();
+        let mut frames = vec![Isometry3::identity(); n + 1];
+        for _ in 0..200 {
+            let q0 = chain.random_config(&mut rng);
+            for &j in &chain.flippable() {
+                let mut q = q0.clone();
+                assert!(
+                    chain.flip(&mut q, j, &mut frames),
+                    "{} joint {j}",
+                    chain.name
+                );
+                assert!(chain.within_limits(&q, 0.0), "{}: {q:?}", chain.name);
+                let (a, b) = (chain.fk(&q0), chain.fk(&q));
+                assert!((a.translation.vector - b.translation.vector).norm() < 1e-9);
+                assert!(a.rotation.angle_to(&b.rotation) < 1e-9);
+                // Axis j is the mirror image of its old place in the plane
+                // through axes j − 1 and j + 1 (here all parallel), every
+                // other axis stays.
+                let (p, u) = axis_at(&chain, &q0, j - 1);
+                let (r, _) = axis_at(&chain, &q0, j + 1);
+                let normal = u.cross(&(r - p)).normalize();
+                let (old, _) = axis_at(&chain, &q0, j);
+                let mirror = old - normal * (2.0 * normal.dot(&(old - p)));
+                assert!((axis_at(&chain, &q, j).0 - mirror).norm() < 1e-9);
+                for k in (0..n).filter(|&k| k != j) {
+                    let (x, y) = (axis_at(&chain, &q0, k), axis_at(&chain, &q, k));
+                    assert!((x.0 - y.0).norm() < 1e-9 && (x.1 - y.1).norm() < 1e-9);
+                }
+                // Flipped twice: the same arm again.
+                assert!(chain.flip(&mut q, j, &mut frames));
+                for (x, y) in q.iter().zip(&q0) {
+                    assert!(wrapped(x - y).abs() < 1e-9, "{q:?} against {q0:?}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn the_ur10_elbow_flip_negates_the_elbow_angle() {
+    // With its arm straight at zero, the UR's elbow flip is the closed form
+    // θ3 → −θ3 (θ2 and θ4 change, the others stay).
+    let chain = Chain::from_urdf_file("scenes/robots/ur10.urdf", "world", "ee_link").unwrap();
+    assert_eq!(chain.flippable(), vec![2]);
+    let mut frames = vec![Isometry3::identity(); 7];
+    let mut rng = common::rng(32);
+    for _ in 0..100 {
+        let q0 = chain.random_config(&mut rng);
+        let mut q = q0.clone();
+        assert!(chain.flip(&mut q, 2, &mut frames));
+        assert!(wrapped(q[2] + q0[2]).abs() < 1e-9, "{q:?} from {q0:?}");
+        for k in [0, 4, 5] {
+            assert!(wrapped(q[k] - q0[k]).abs() < 1e-12);
+        }
+    }
+}
+
+#[test]
+fn flippable_joints_of_the_makers_arms() {
+    // Spherical wrists flip their fifth joint; the iiwa's shoulder and elbow
+    // axes miss each other by 0.44 mm in its makers' file, so only its wrist
+    // flips exactly; the Panda's shoulder axes meet, its elbow is offset.
+    for (file, base, tip, flips) in [
+        ("puma560.urdf", "link1", "link7", vec![4]),
+        ("kuka_kr16_2.urdf", "base_link", "tool0", vec![4]),
+        ("ur5.urdf", "world", "ee_link", vec![2]),
+        ("iiwa14.urdf", "base_link", "tool0", vec![5]),
+        ("panda.urdf", "panda_link0", "panda_link8", vec![1]),
+    ] {
+        let Some(chain) = common::arm(file, base, tip) else {
+            return;
+        };
+        assert_eq!(chain.flippable(), flips, "{file}");
+    }
+    assert_eq!(Chain::planar(5).flippable(), vec![1, 2, 3]);
+    assert_eq!(Chain::planar(2).flippable(), Vec::<usize>::new());
+}
