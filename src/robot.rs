@@ -630,9 +630,9 @@ impl Chain {
     /// every angle of joint `j`: both parallel to it (the elbow of a UR arm)
     /// or both meeting it in one point (a spherical wrist); see
     /// [`Chain::flippable`]. Returns whether the bodies beyond joint `j + 1`
-    /// ended where they were (within 1e-9 of the reach); false also where
-    /// `j` has no neighbour on each side or the two neighbouring axes are
-    /// one line.
+    /// ended where they were (within 1e-9 of the reach; `q` is changed
+    /// either way); false, with `q` unchanged, where `j` has no neighbour on
+    /// each side or the two neighbouring axes are one line. No allocation.
     ///
     /// ```
     /// use edmik::Chain;
@@ -665,7 +665,7 @@ impl Chain {
         let normal = normal.normalize();
         let mirror = |p: Point3<f64>| p - normal * (2.0 * normal.dot(&(p - a)));
         let len = self.reach().max(1e-9);
-        let (old, before) = (q.to_vec(), frames[j + 2]);
+        let (old, before) = ([q[j - 1], q[j], q[j + 1]], frames[j + 2]);
         // Turn joint j − 1 so that axis j lands on its mirror image, then
         // joint j so that axis j + 1 returns, then joint j + 1 so that the
         // next body returns.
@@ -683,9 +683,9 @@ impl Chain {
                 .map(|e| f * Point3::from(e * len))
         };
         q[j + 1] += turn(c, w, &corners(&frames[j + 2]), &corners(&before));
-        for k in j - 1..=j + 1 {
+        for (k, old) in (j - 1..=j + 1).zip(old) {
             let (t, limits) = (&mut q[k], self.joints[k].limits);
-            *t = old[k] + wrap(*t - old[k]);
+            *t = old + wrap(*t - old);
             if let Some(l) = limits {
                 for shift in [std::f64::consts::TAU, -std::f64::consts::TAU] {
                     if !l.contains(*t, 0.0) && l.contains(*t + shift, 0.0) {
