@@ -956,14 +956,18 @@ impl Solver {
     }
 
     /// An answer `a` (in `self.q`) that reaches the goal but collides: its
-    /// flips, alone and combined, and the first of them that passes every
-    /// check replaces it; else `a` stays.
+    /// flips, single ones first, then pairs, then all three, and the first
+    /// of them that passes every check replaces it (in `self.q`); else `a`
+    /// stays. `self.frames` is left at the last flip tried.
     fn flipped(&mut self, model: &Model, goal: &Goal, a: Attempt) -> Attempt {
         if !a.failures.collision_only() || model.flips.is_empty() {
             return a;
         }
         self.q_flip.clone_from(&self.q);
-        for mask in 1..1usize << model.flips.len() {
+        let all = 1usize << model.flips.len();
+        let masks = (1..=model.flips.len())
+            .flat_map(|k| (1..all).filter(move |m| m.count_ones() as usize == k));
+        for mask in masks {
             self.q.clone_from(&self.q_flip);
             let mut exact = true;
             for (bit, &j) in model.flips.iter().enumerate() {
@@ -971,7 +975,12 @@ impl Solver {
                     exact &= model.chain.flip(&mut self.q, j, &mut self.frames);
                 }
             }
-            if exact {
+            // Limits first: they cost no parry query.
+            if exact
+                && model
+                    .chain
+                    .within_limits(&self.q, self.settings.limit_tolerance)
+            {
                 let f = self.verify(model, goal, a.report, a.residual, a.polish);
                 if f.failures.none() {
                     return f;

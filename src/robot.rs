@@ -623,7 +623,7 @@ impl Chain {
     /// joints `j − 1` and `j + 1`, and those three angles change so that
     /// every other axis, and every body beyond joint `j + 1`, stays where it
     /// was: another configuration with the same tip pose. Each changed angle
-    /// moves by less than π, then by a whole turn where that brings it within
+    /// moves by at most π, then by a whole turn where that brings it within
     /// its limits. `frames` is a buffer of one frame per body.
     ///
     /// The flip exists where the two neighbouring axes lie in one plane at
@@ -652,19 +652,20 @@ impl Chain {
         let (a, u) = self.joint_axis(frames, j - 1);
         let (b, v) = self.joint_axis(frames, j);
         let (c, w) = self.joint_axis(frames, j + 1);
-        // Normal of the plane through the two neighbouring axes.
-        let cross = u.cross(&w);
-        let normal = if cross.norm() > 1e-9 {
-            cross
-        } else {
-            u.cross(&(c - a))
-        };
-        if normal.norm() < 1e-9 * self.reach().max(1.0) {
-            return false;
-        }
-        let normal = normal.normalize();
-        let mirror = |p: Point3<f64>| p - normal * (2.0 * normal.dot(&(p - a)));
         let len = self.reach().max(1e-9);
+        // Normal of the plane through the two neighbouring axes: across both
+        // where they meet, across one and the line between them where they
+        // are parallel; of the two, the one that leaves axis j + 1 closer to
+        // the plane.
+        let off = |n: Vector3<f64>| n.dot(&(c - a)).abs() + n.dot(&w).abs() * len;
+        let Some(normal) = [u.cross(&w), u.cross(&(c - a))]
+            .into_iter()
+            .filter_map(|n| n.try_normalize(1e-12))
+            .min_by(|m, n| off(*m).total_cmp(&off(*n)))
+        else {
+            return false;
+        };
+        let mirror = |p: Point3<f64>| p - normal * (2.0 * normal.dot(&(p - a)));
         let (old, before) = ([q[j - 1], q[j], q[j + 1]], frames[j + 2]);
         // Turn joint j − 1 so that axis j lands on its mirror image, then
         // joint j so that axis j + 1 returns, then joint j + 1 so that the
@@ -703,21 +704,32 @@ impl Chain {
         moved <= 1e-9 * len
     }
 
-    /// The joints that [`Chain::flip`] can flip in every configuration:
-    /// those it flips exactly in three fixed test configurations (the elbow
-    /// of a UR arm, a spherical wrist, every inner joint of a planar chain).
+    /// The joints that [`Chain::flip`] flips exactly wherever their
+    /// neighbouring axes do not line up (the elbow of a UR arm, a spherical
+    /// wrist, every inner joint of a planar chain): those it flips exactly
+    /// in three fixed test configurations, changing the joint's angle in at
+    /// least one.
     pub fn flippable(&self) -> Vec<usize> {
         let n = self.dof();
         let mut frames = vec![Isometry3::identity(); n + 1];
-        let tests: Vec<Vec<f64>> = (1..=3)
-            .map(|k| (0..n).map(|i| 0.37 * k as f64 + 0.61 * i as f64).collect())
+        // Angles 0.4–2.7 rad, clear of 0 and π (where axes may line up).
+        let tests: Vec<Vec<f64>> = (0..3)
+            .map(|k| {
+                (0..n)
+                    .map(|i| 0.4 + ((0.37 * k as f64 + 0.61 * i as f64) % 2.3))
+                    .collect()
+            })
             .collect();
         (1..n.saturating_sub(1))
             .filter(|&j| {
-                tests.iter().all(|t| {
+                let mut changed = false;
+                let exact = tests.iter().all(|t| {
                     let mut q = t.clone();
-                    self.flip(&mut q, j, &mut frames) && wrap(q[j] - t[j]).abs() > 1e-6
-                })
+                    let exact = self.flip(&mut q, j, &mut frames);
+                    changed |= wrap(q[j] - t[j]).abs() > 1e-6;
+                    exact
+                });
+                exact && changed
             })
             .collect()
     }

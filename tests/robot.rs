@@ -708,11 +708,14 @@ fn wrapped(x: f64) -> f64 {
 
 #[test]
 fn a_flip_mirrors_one_axis_and_keeps_the_tip() {
+    // The UR10's elbow (parallel neighbour axes) and the spherical chain's
+    // joints (neighbour axes meeting in one point), the planar chain's.
     let ur10 = Chain::from_urdf_file("scenes/robots/ur10.urdf", "world", "ee_link").unwrap();
     let mut rng = common::rng(31);
-    for chain in [ur10, Chain::planar(5)] {
+    for chain in [ur10, Chain::planar(5), Chain::spherical(3)] {
         let n = chain.dof();
         let mut frames = vec![Isometry3::identity(); n + 1];
+        assert!(!chain.flippable().is_empty(), "{}", chain.name);
         for _ in 0..200 {
             let q0 = chain.random_config(&mut rng);
             for &j in &chain.flippable() {
@@ -722,19 +725,34 @@ fn a_flip_mirrors_one_axis_and_keeps_the_tip() {
                     "{} joint {j}",
                     chain.name
                 );
-                assert!(chain.within_limits(&q, 0.0), "{}: {q:?}", chain.name);
                 let (a, b) = (chain.fk(&q0), chain.fk(&q));
                 assert!((a.translation.vector - b.translation.vector).norm() < 1e-9);
                 assert!(a.rotation.angle_to(&b.rotation) < 1e-9);
                 // Axis j is the mirror image of its old place in the plane
-                // through axes j − 1 and j + 1 (here all parallel), every
-                // other axis stays.
+                // through axes j − 1 and j + 1, every other axis stays.
                 let (p, u) = axis_at(&chain, &q0, j - 1);
-                let (r, _) = axis_at(&chain, &q0, j + 1);
-                let normal = u.cross(&(r - p)).normalize();
-                let (old, _) = axis_at(&chain, &q0, j);
+                let (r, w) = axis_at(&chain, &q0, j + 1);
+                let across = u.cross(&w);
+                let normal = if across.norm() > 1e-6 {
+                    across.normalize()
+                } else {
+                    u.cross(&(r - p)).normalize()
+                };
+                assert!(
+                    normal.dot(&(r - p)).abs() < 1e-9,
+                    "the neighbours are coplanar"
+                );
+                let (old, v) = axis_at(&chain, &q0, j);
                 let mirror = old - normal * (2.0 * normal.dot(&(old - p)));
-                assert!((axis_at(&chain, &q, j).0 - mirror).norm() < 1e-9);
+                let (new, v2) = axis_at(&chain, &q, j);
+                let line_gap = (new - mirror).cross(&v2).norm();
+                assert!(
+                    line_gap < 1e-9,
+                    "{} joint {j}: axis off its mirror",
+                    chain.name
+                );
+                let v_mirror = v - normal * (2.0 * normal.dot(&v));
+                assert!(v2.cross(&v_mirror).norm() < 1e-9);
                 for k in (0..n).filter(|&k| k != j) {
                     let (x, y) = (axis_at(&chain, &q0, k), axis_at(&chain, &q, k));
                     assert!((x.0 - y.0).norm() < 1e-9 && (x.1 - y.1).norm() < 1e-9);
@@ -752,7 +770,8 @@ fn a_flip_mirrors_one_axis_and_keeps_the_tip() {
 #[test]
 fn the_ur10_elbow_flip_negates_the_elbow_angle() {
     // With its arm straight at zero, the UR's elbow flip is the closed form
-    // θ3 → −θ3 (θ2 and θ4 change, the others stay).
+    // θ3 → −θ3, and the shoulder lift θ2 turns (by twice the angle between
+    // the upper arm and the line from shoulder to wrist).
     let chain = Chain::from_urdf_file("scenes/robots/ur10.urdf", "world", "ee_link").unwrap();
     assert_eq!(chain.flippable(), vec![2]);
     let mut frames = vec![Isometry3::identity(); 7];
@@ -762,29 +781,67 @@ fn the_ur10_elbow_flip_negates_the_elbow_angle() {
         let mut q = q0.clone();
         assert!(chain.flip(&mut q, 2, &mut frames));
         assert!(wrapped(q[2] + q0[2]).abs() < 1e-9, "{q:?} from {q0:?}");
-        for k in [0, 4, 5] {
-            assert!(wrapped(q[k] - q0[k]).abs() < 1e-12);
-        }
+        assert!(wrapped(q[1] - q0[1]).abs() > 1e-9, "{q:?} from {q0:?}");
+        assert!(chain.within_limits(&q, 0.0));
     }
 }
 
 #[test]
+fn a_flip_turns_angles_into_the_limits_where_a_whole_turn_can() {
+    // The UR10 with ±π ranges: an angle the flip pushes past π comes back a
+    // whole turn lower; only where no whole turn fits does it stay outside.
+    let Some(chain) = common::arm("ur10_joint_limited.urdf", "world", "ee_link") else {
+        return;
+    };
+    let mut frames = vec![Isometry3::identity(); 7];
+    let mut rng = common::rng(33);
+    let (mut turned, mut outside) = (0, 0);
+    for _ in 0..500 {
+        let q0 = chain.random_config(&mut rng);
+        let mut q = q0.clone();
+        assert!(chain.flip(&mut q, 2, &mut frames));
+        for ((t, t0), joint) in q.iter().zip(&q0).zip(&chain.joints) {
+            let Some(l) = joint.limits else { continue };
+            let fits = |x: f64| l.contains(x, 0.0);
+            // Where the nearest angle to the old one lies outside, the flip
+            // must have turned it.
+            if !fits(t0 + wrapped(t - t0)) && fits(*t) {
+                turned += 1;
+            }
+            if !fits(*t) {
+                outside += 1;
+                assert!(!fits(t + 2.0 * PI) && !fits(t - 2.0 * PI), "{t} in {l:?}");
+            }
+        }
+    }
+    assert!(turned > 0, "no flipped angle needed a whole turn");
+    eprintln!("flipped angles turned back into the ±π limits: {turned}, outside: {outside}");
+}
+
+#[test]
 fn flippable_joints_of_the_makers_arms() {
+    assert_eq!(Chain::planar(5).flippable(), vec![1, 2, 3]);
+    assert_eq!(Chain::planar(2).flippable(), Vec::<usize>::new());
     // Spherical wrists flip their fifth joint; the iiwa's shoulder and elbow
     // axes miss each other by 0.44 mm in its makers' file, so only its wrist
     // flips exactly; the Panda's shoulder axes meet, its elbow is offset.
     for (file, base, tip, flips) in [
         ("puma560.urdf", "link1", "link7", vec![4]),
         ("kuka_kr16_2.urdf", "base_link", "tool0", vec![4]),
+        ("kuka_kr210l150.urdf", "base_link", "tool0", vec![4]),
+        (
+            "kinova_jaco2.urdf",
+            "base",
+            "j2s6s200_end_effector",
+            vec![4],
+        ),
         ("ur5.urdf", "world", "ee_link", vec![2]),
         ("iiwa14.urdf", "base_link", "tool0", vec![5]),
         ("panda.urdf", "panda_link0", "panda_link8", vec![1]),
     ] {
         let Some(chain) = common::arm(file, base, tip) else {
-            return;
+            continue;
         };
         assert_eq!(chain.flippable(), flips, "{file}");
     }
-    assert_eq!(Chain::planar(5).flippable(), vec![1, 2, 3]);
-    assert_eq!(Chain::planar(2).flippable(), Vec::<usize>::new());
 }
