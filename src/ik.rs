@@ -67,9 +67,10 @@ pub struct Settings {
     pub polish_probe_among_obstacles: usize,
     /// Most steps of such a probe (closed-form steps only, no QP).
     pub polish_probe_steps: usize,
-    /// With probes and more than one attempt, an attempt stops when
-    /// `stall_window` iterations leave the cost above this fraction of what
-    /// it was (a local minimum: the next start gets the budget). A stalled
+    /// With probes and more than one attempt, an attempt in free space stops
+    /// when `stall_window` iterations leave the cost above this fraction of
+    /// what it was (a local minimum: the next start gets the budget; among
+    /// obstacles [`Settings::stall_ratio_among_obstacles`]). A stalled
     /// attempt's angles get a probe, and the full polish only where the probe
     /// ends within [`Settings::stall_polish_within`] of the goal. Measured
     /// with callgrind against 0.9 and 5 iterations with the full polish on
@@ -78,6 +79,11 @@ pub struct Settings {
     /// the PUMA 560's 1000 (two joints within 0.07 rad of their limits) is no
     /// longer solved precisely.
     pub stall_ratio: f64,
+    /// `stall_ratio` among obstacles, where a probe also queries parry:
+    /// 0.7 (against 0.8, counted with callgrind: 9 % less work on the UR10
+    /// and reference scenes, 11 % on the Panda and iiwa14 scenes, every goal
+    /// solved; 0.6 and 0.5 lose goals).
+    pub stall_ratio_among_obstacles: f64,
     /// See `stall_ratio`.
     pub stall_window: usize,
     /// Pose error (metres, and radians) within which a stalled attempt's
@@ -148,6 +154,7 @@ impl Default for Settings {
             polish_probe_among_obstacles: 2,
             polish_probe_steps: 20,
             stall_ratio: 0.8,
+            stall_ratio_among_obstacles: 0.7,
             stall_window: 3,
             stall_polish_within: 0.01,
             flips: true,
@@ -852,10 +859,13 @@ impl Solver {
             tr.cost_tolerance = tr.cost_tolerance.max(self.settings.polish_handoff);
         }
         let budget = tr.max_iterations;
-        let probe = if model.obstacles.is_empty() {
-            self.settings.polish_probe
+        let (probe, stall_ratio) = if model.obstacles.is_empty() {
+            (self.settings.polish_probe, self.settings.stall_ratio)
         } else {
-            self.settings.polish_probe_among_obstacles
+            (
+                self.settings.polish_probe_among_obstacles,
+                self.settings.stall_ratio_among_obstacles,
+            )
         };
         let chunk = if polish && probe > 0 { probe } else { budget };
         let restarts = self.settings.max_attempts > 1;
@@ -885,8 +895,7 @@ impl Solver {
             // minimum: give the budget to the next start instead.
             let mut stalled = false;
             if sum.iterations >= mark.0 + self.settings.stall_window.max(1) {
-                stalled =
-                    chunk < budget && restarts && report.cost > self.settings.stall_ratio * mark.1;
+                stalled = chunk < budget && restarts && report.cost > stall_ratio * mark.1;
                 mark = (sum.iterations, report.cost);
             }
             let finished =

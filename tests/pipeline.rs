@@ -289,3 +289,45 @@ fn an_answer_in_collision_gets_its_elbow_flipped() {
         }
     }
 }
+
+#[test]
+fn the_stall_ratio_among_obstacles_applies_there_only() {
+    // Ratio 0: every window that leaves any cost is a stall, so each attempt
+    // among obstacles ends within two windows (the first sets the mark), each
+    // rounded up to the probe chunks; in free space the setting changes
+    // nothing.
+    let chain = Chain::from_urdf_file("scenes/robots/ur10.urdf", "world", "ee_link").unwrap();
+    let obstacles = [Obstacle::Sphere {
+        center: Point3::new(0.6, 0.6, 0.2),
+        radius: 0.25,
+    }];
+    let eager = Settings {
+        stall_ratio_among_obstacles: 0.0,
+        max_attempts: 5,
+        ..Settings::default()
+    };
+    let default = Settings {
+        max_attempts: 5,
+        ..Settings::default()
+    };
+    let per_attempt = 2 * (eager.stall_window + eager.polish_probe_among_obstacles);
+    let mut among = Solver::with_obstacles(chain.clone(), &obstacles, eager.clone());
+    let mut free_eager = Solver::new(chain.clone(), eager);
+    let mut free = Solver::new(chain.clone(), default);
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(5);
+    let mut stalled = 0;
+    for _ in 0..30 {
+        let goal = Goal::Pose(chain.fk(&chain.random_config(&mut rng)));
+        let sol = among.solve(&goal);
+        assert!(
+            sol.iterations <= per_attempt * sol.attempts,
+            "{} iterations in {} attempts",
+            sol.iterations,
+            sol.attempts
+        );
+        stalled += (sol.attempts > 1) as usize;
+        let (a, b) = (free_eager.solve(&goal), free.solve(&goal));
+        assert_eq!((a.q, a.iterations), (b.q, b.iterations));
+    }
+    assert!(stalled > 0, "no goal needed a second attempt");
+}
