@@ -80,9 +80,11 @@ pub struct Settings {
     /// longer solved precisely.
     pub stall_ratio: f64,
     /// `stall_ratio` among obstacles, where a probe also queries parry:
-    /// 0.7 (against 0.8, counted with callgrind: 9 % less work on the UR10
-    /// and reference scenes, 11 % on the Panda and iiwa14 scenes, every goal
-    /// solved; 0.6 and 0.5 lose goals).
+    /// 0.75 (against 0.8, counted with callgrind: 7 % less work on the UR10
+    /// and reference scenes, 6 % on the Panda and iiwa14 scenes, every goal
+    /// solved within 50 attempts; 0.7 saves 9–11 % but leaves one goal of
+    /// the reference Panda icosahedron unsolved in 50 attempts, 0.6 and 0.5
+    /// more).
     pub stall_ratio_among_obstacles: f64,
     /// See `stall_ratio`.
     pub stall_window: usize,
@@ -154,7 +156,7 @@ impl Default for Settings {
             polish_probe_among_obstacles: 2,
             polish_probe_steps: 20,
             stall_ratio: 0.8,
-            stall_ratio_among_obstacles: 0.7,
+            stall_ratio_among_obstacles: 0.75,
             stall_window: 3,
             stall_polish_within: 0.01,
             flips: true,
