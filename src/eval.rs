@@ -1,4 +1,4 @@
-//! Evaluations: the paper's Table 1 ([`table`]) and batch runs over scenes
+//! Evaluations: the paper's Table 1 ([`run_row`] over [`table_rows`]) and batch runs over scenes
 //! ([`batch`](crate::eval::run_scene)), with timing statistics.
 
 use std::path::{Path, PathBuf};

@@ -487,11 +487,13 @@ impl Solver {
             Vec::new()
         };
         let polisher = Polisher::new(&chain);
-        let flips = if settings.flips && collision.is_some() {
-            Some(chain.flippable()).filter(|f| f.len() <= MAX_FLIPS)
-        } else {
-            None
-        };
+        let mut flips = Vec::new();
+        if settings.flips && collision.is_some() {
+            flips = chain.flippable();
+            if flips.len() > MAX_FLIPS {
+                flips.clear();
+            }
+        }
         let mut graph_settings = settings.graph.clone();
         graph_settings.margin += settings.margin;
         let model = Model {
@@ -505,7 +507,7 @@ impl Solver {
             pool_margin: settings.margin,
             pool: OnceLock::new(),
             closeness_weight: 0.3 * chain.reach() / std::f64::consts::PI,
-            flips: flips.unwrap_or_default(),
+            flips,
             chain,
         };
         Solver {

@@ -12,7 +12,7 @@
 use nalgebra::{Isometry3, Matrix3, Point3, UnitQuaternion, Vector3};
 
 use crate::graph::Graph;
-use crate::robot::{Chain, ChainKind};
+use crate::robot::{Chain, ChainKind, best_turn, nearest_turn};
 use crate::scene::Goal;
 
 /// Moves the point set `x` (model units) by the rigid motion that best
@@ -86,26 +86,6 @@ pub fn align_anchors(graph: &Graph, x: &mut [f64], target: &[f64]) {
     }
 }
 
-/// Picks the angle equal to `theta` modulo 2π that lies within `[lo, hi]`
-/// nearest to `near`, or the one nearest to the range.
-fn unwrap(theta: f64, near: f64, limits: Option<crate::robot::Limits>) -> f64 {
-    use std::f64::consts::TAU;
-    let base = theta + TAU * ((near - theta) / TAU).round();
-    let Some(l) = limits else { return base };
-    let mut best = base;
-    let mut best_cost = f64::INFINITY;
-    for k in -3..=3 {
-        let t = base + TAU * k as f64;
-        let outside = (l.lower - t).max(t - l.upper).max(0.0);
-        let cost = outside * 1e3 + (t - near).abs();
-        if cost < best_cost {
-            best_cost = cost;
-            best = t;
-        }
-    }
-    best
-}
-
 /// Reads joint angles from the solved point set `x` (model units, base frame)
 /// into `q`. `q` holds the start configuration on entry: it breaks ties
 /// (angles equal modulo 2π, joints the points do not fix). `frames` is a
@@ -147,7 +127,7 @@ pub fn recover(
             } else {
                 d.y.atan2(d.x)
             };
-            q[2 * j] = unwrap(alpha, q[2 * j], chain.joints[2 * j].limits);
+            q[2 * j] = nearest_turn(alpha, q[2 * j], chain.joints[2 * j].limits);
             q[2 * j + 1] = beta;
             frames[2 * j + 1] =
                 t * UnitQuaternion::from_axis_angle(&chain.joints[2 * j].axis, q[2 * j]);
@@ -202,19 +182,8 @@ pub fn recover(
                 }
             }
         }
-        let (mut a, mut b) = (0.0, 0.0);
-        for (c, v) in &pairs {
-            let cp = c - axis * axis.dot(c);
-            let vp = v - axis * axis.dot(v);
-            a += cp.dot(&vp);
-            b += axis.dot(&cp.cross(&vp));
-        }
-        let theta = if a.hypot(b) > 1e-12 * s * s {
-            b.atan2(a)
-        } else {
-            q[j]
-        };
-        q[j] = unwrap(theta, q[j], joint.limits);
+        let theta = best_turn(&axis, pairs.iter().copied(), 1e-12 * s * s).unwrap_or(q[j]);
+        q[j] = nearest_turn(theta, q[j], joint.limits);
         let turn = UnitQuaternion::from_axis_angle(&joint.axis, q[j]);
         if members > 0 {
             let rms = (pairs[..members]

@@ -623,8 +623,8 @@ impl Chain {
     /// joints `j − 1` and `j + 1`, and those three angles change so that
     /// every other axis, and every body beyond joint `j + 1`, stays where it
     /// was: another configuration with the same tip pose. Each changed angle
-    /// moves by at most π, then by a whole turn where that brings it within
-    /// its limits. `frames` is a buffer of one frame per body.
+    /// is then taken, of its values whole turns apart, as the one within its
+    /// limits nearest to where it was (as recovery picks them). `frames` is a buffer of one frame per body.
     ///
     /// The flip exists where the two neighbouring axes lie in one plane at
     /// every angle of joint `j`: both parallel to it (the elbow of a UR arm)
@@ -685,15 +685,7 @@ impl Chain {
         };
         q[j + 1] += turn(c, w, &corners(&frames[j + 2]), &corners(&before));
         for (k, old) in (j - 1..=j + 1).zip(old) {
-            let (t, limits) = (&mut q[k], self.joints[k].limits);
-            *t = old + wrap(*t - old);
-            if let Some(l) = limits {
-                for shift in [std::f64::consts::TAU, -std::f64::consts::TAU] {
-                    if !l.contains(*t, 0.0) && l.contains(*t + shift, 0.0) {
-                        *t += shift;
-                    }
-                }
-            }
+            q[k] = nearest_turn(q[k], old, self.joints[k].limits);
         }
         self.body_frames(q, frames);
         let moved = corners(&frames[j + 2])
@@ -726,7 +718,7 @@ impl Chain {
                 let exact = tests.iter().all(|t| {
                     let mut q = t.clone();
                     let exact = self.flip(&mut q, j, &mut frames);
-                    changed |= wrap(q[j] - t[j]).abs() > 1e-6;
+                    changed |= (nearest_turn(q[j], t[j], None) - t[j]).abs() > 1e-6;
                     exact
                 });
                 exact && changed
@@ -736,23 +728,47 @@ impl Chain {
 }
 
 /// The angle about the axis through `a` along unit `u` that best carries the
-/// points `from` onto `to` (closed-form one-dimensional Procrustes).
+/// points `from` onto `to` (0 where nothing is off the axis).
 fn turn(a: Point3<f64>, u: Vector3<f64>, from: &[Point3<f64>], to: &[Point3<f64>]) -> f64 {
-    let (mut s, mut c) = (0.0, 0.0);
-    for (p, t) in from.iter().zip(to) {
-        let (p, t) = (p - a, t - a);
-        let (p, t) = (p - u * u.dot(&p), t - u * u.dot(&t));
-        s += u.dot(&p.cross(&t));
-        c += p.dot(&t);
-    }
-    s.atan2(c)
+    let pairs = from.iter().zip(to).map(|(p, t)| (p - a, t - a));
+    best_turn(&u, pairs, 0.0).unwrap_or(0.0)
 }
 
-/// `x` wrapped into (−π, π].
-fn wrap(x: f64) -> f64 {
-    use std::f64::consts::{PI, TAU};
-    let y = (x + PI).rem_euclid(TAU) - PI;
-    if y == -PI { PI } else { y }
+/// The angle about the unit `axis` that best turns each first vector of
+/// `pairs` onto its second, in the closed form of the one-dimensional
+/// Procrustes problem over their parts across the axis; `None` where those
+/// parts are too short to say (the norm of the summed products at most
+/// `tol`).
+pub(crate) fn best_turn(
+    axis: &Vector3<f64>,
+    pairs: impl IntoIterator<Item = (Vector3<f64>, Vector3<f64>)>,
+    tol: f64,
+) -> Option<f64> {
+    let (mut c, mut s) = (0.0, 0.0);
+    for (p, v) in pairs {
+        let pp = p - axis * axis.dot(&p);
+        let vp = v - axis * axis.dot(&v);
+        c += pp.dot(&vp);
+        s += axis.dot(&pp.cross(&vp));
+    }
+    (c.hypot(s) > tol).then(|| s.atan2(c))
+}
+
+/// Of the angles equal to `theta` modulo 2π, the one within `limits` nearest
+/// to `near`, or (where none is within) the one nearest to the range.
+pub(crate) fn nearest_turn(theta: f64, near: f64, limits: Option<Limits>) -> f64 {
+    use std::f64::consts::TAU;
+    let base = theta + TAU * ((near - theta) / TAU).round();
+    let Some(l) = limits else { return base };
+    let outside = |t: f64| (l.lower - t).max(t - l.upper).max(0.0);
+    (-3..=3)
+        .map(|k| base + TAU * k as f64)
+        .min_by(|a, b| {
+            let key = |t: f64| (outside(t), (t - near).abs());
+            let ((oa, da), (ob, db)) = (key(*a), key(*b));
+            oa.total_cmp(&ob).then(da.total_cmp(&db))
+        })
+        .unwrap_or(base)
 }
 
 impl Collider {
