@@ -47,7 +47,13 @@
 //! When the unconstrained minimiser — the damped least-squares step
 //! `Δθ = Jᵀ (J Jᵀ + λ I)⁻¹ e` — lies strictly inside every inequality, it *is*
 //! the solution of the QP and is taken without calling clarabel (the fast
-//! path; no heap allocation). Otherwise the QP goes to clarabel.
+//! path; no heap allocation). Otherwise a few rounds of an active-set method
+//! guess which inequalities hold with equality: the most violated one joins,
+//! those whose multipliers come out negative leave, and the equality-
+//! constrained QP is solved exactly each round. A guess whose answer meets
+//! every inequality with non-negative multipliers is the QP's solution (the
+//! QP is strictly convex). Where no guess does within a few rounds, or one
+//! is degenerate, the QP goes to clarabel.
 //!
 //! ```
 //! use edmik::{Chain, Goal};
@@ -103,12 +109,14 @@ impl ContactSource for CollisionModel {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum QpMode {
     /// Take the closed-form damped least-squares step when it satisfies every
-    /// inequality strictly (it is then the QP's solution); call clarabel
-    /// otherwise.
+    /// inequality strictly (it is then the QP's solution); otherwise the
+    /// solution on a guessed active set where a few rounds find one that
+    /// meets the optimality conditions (see the [module](self) docs); call
+    /// clarabel otherwise.
     #[default]
     Auto,
-    /// Always call clarabel, even when the closed form would do (to measure
-    /// the two against each other).
+    /// Always call clarabel, even when the closed form or a guessed active
+    /// set would do (to measure them against each other).
     Always,
     /// Never call clarabel: a damped step that leaves the box (limits and
     /// trust region) is shortened into it, and polish stops where the
@@ -170,6 +178,9 @@ pub struct PolishReport {
     pub steps: usize,
     /// How many of them went to clarabel.
     pub qp_solves: usize,
+    /// How many were solved on a guessed active set instead (see
+    /// [`QpMode::Auto`]).
+    pub active_set_solves: usize,
     /// Final position error (metres).
     pub position_error: f64,
     /// Final orientation error (radians; 0 for a position goal).
@@ -305,6 +316,7 @@ impl Polisher {
         let mut delta = settings.trust_radius;
         let mut steps = 0;
         let mut qp_solves = 0;
+        let mut active_set_solves = 0;
         self.history.clear();
         self.history.push(merit.sqrt());
         let converged = loop {
@@ -344,8 +356,11 @@ impl Polisher {
                 continue;
             }
             if settings.qp == QpMode::Always || !closed_form {
-                qp_solves += 1;
-                if !self.solve_qp(&err, lambda) {
+                self.set_qp(&err, lambda);
+                let guessed = settings.qp == QpMode::Auto && solved && self.solve_guessed();
+                active_set_solves += usize::from(guessed);
+                qp_solves += usize::from(!guessed);
+                if !guessed && !self.solve_qp() {
                     lambda *= nu;
                     nu *= 2.0;
                     delta *= 0.5;
@@ -411,6 +426,7 @@ impl Polisher {
         PolishReport {
             steps,
             qp_solves,
+            active_set_solves,
             position_error: pos,
             orientation_error: rot,
             converged,
@@ -509,9 +525,8 @@ impl Polisher {
                 })
     }
 
-    /// Solves the step QP with clarabel into `self.step`. False if clarabel
-    /// did not solve it.
-    fn solve_qp(&mut self, err: &Vector6<f64>, lambda: f64) -> bool {
+    /// The step QP's data at the current Jacobian, bounds and contact rows.
+    fn set_qp(&mut self, err: &Vector6<f64>, lambda: f64) {
         let n = self.dof;
         let m_contacts = self.rhs.len();
         let qp = &mut self.qp;
@@ -565,8 +580,13 @@ impl Polisher {
             qp.b.extend([hi, -lo]);
         }
         qp.b.extend_from_slice(&self.rhs);
+    }
 
-        let cones = [SupportedConeT::NonnegativeConeT(m)];
+    /// Solves the step QP ([`Polisher::set_qp`]) with clarabel into
+    /// `self.step`. False if clarabel did not solve it.
+    fn solve_qp(&mut self) -> bool {
+        let qp = &mut self.qp;
+        let cones = [SupportedConeT::NonnegativeConeT(qp.b.len())];
         let Ok(mut solver) =
             DefaultSolver::new(&qp.p, &qp.c, &qp.a, &qp.b, &cones, qp.settings.clone())
         else {
@@ -607,12 +627,84 @@ impl Polisher {
     /// (`z_i > s_i`), solve the equality-constrained QP exactly and keep that
     /// if it is primal and dual feasible.
     fn refine_active_set(&mut self, slack: &[f64], dual: &[f64]) {
+        let mut active = std::mem::take(&mut self.qp.active);
+        active.clear();
+        active.extend((0..self.qp.b.len()).filter(|&i| dual[i] > slack[i]));
+        if let Some(sol) = self.on_active_set(&active) {
+            if self.is_solution(&active, &sol) {
+                self.step.copy_from_slice(&sol.as_slice()[..self.dof]);
+            }
+        }
+        self.qp.active = active;
+    }
+
+    /// The step QP ([`Polisher::set_qp`]) solved without clarabel, from a
+    /// guess of its active set: the rows the damped step in `self.step`
+    /// violates. Each round solves the QP with the guessed rows as
+    /// equalities, drops the rows whose multipliers come out negative and
+    /// adds those the answer violates (a primal–dual active-set method);
+    /// when neither is left, the answer meets the QP's optimality conditions
+    /// (the QP is strictly convex) and goes into `self.step`. False, with
+    /// `self.step` unchanged, after [`ACTIVE_SET_ROUNDS`] rounds or when a
+    /// guess is degenerate: clarabel then solves it.
+    fn solve_guessed(&mut self) -> bool {
         let n = self.dof;
-        let qp = &mut self.qp;
-        qp.active.clear();
-        qp.active
-            .extend((0..qp.b.len()).filter(|&i| dual[i] > slack[i]));
-        let k = qp.active.len();
+        let m = self.qp.b.len();
+        let mut active = std::mem::take(&mut self.qp.active);
+        active.clear();
+        // The unconstrained minimiser, with no row active.
+        let mut sol = DVector::from_column_slice(self.step.as_slice());
+        let mut found = false;
+        'rounds: for _ in 0..ACTIVE_SET_ROUNDS {
+            // The most violated row joins.
+            let x = &sol.as_slice()[..n];
+            let worst = (0..m)
+                .filter(|i| !active.contains(i))
+                .map(|i| (self.violation(i, x), i))
+                .filter(|&(v, _)| v > 0.0)
+                .max_by(|a, b| a.0.total_cmp(&b.0));
+            let Some((_, i)) = worst else {
+                found = self.is_solution(&active, &sol);
+                break;
+            };
+            active.push(i);
+            let Some(s) = self.on_active_set(&active) else {
+                break;
+            };
+            sol = s;
+            // Rows with negative multipliers leave, the most negative first.
+            while let Some(r) = (0..active.len())
+                .filter(|&r| sol[n + r] < -MULTIPLIER_TOLERANCE)
+                .min_by(|&a, &b| sol[n + a].total_cmp(&sol[n + b]))
+            {
+                active.remove(r);
+                let Some(s) = self.on_active_set(&active) else {
+                    break 'rounds;
+                };
+                sol = s;
+            }
+        }
+        if found {
+            self.step.copy_from_slice(&sol.as_slice()[..n]);
+        }
+        self.qp.active = active;
+        found
+    }
+
+    /// By how much row `i` of the QP fails at `x`, relative to the tolerance
+    /// of [`Polisher::satisfies`] (≤ 0: it holds).
+    fn violation(&self, i: usize, x: &[f64]) -> f64 {
+        let b = self.qp.b[i];
+        (self.row_dot(i, x) - b) / (1.0 + b.abs()) - 1e-9
+    }
+
+    /// The QP ([`Polisher::set_qp`]) with the rows `active` held as
+    /// equalities, solved exactly: `Δθ` then the rows' multipliers. `None`
+    /// where the system is singular.
+    fn on_active_set(&self, active: &[usize]) -> Option<DVector<f64>> {
+        let n = self.dof;
+        let qp = &self.qp;
+        let k = active.len();
         let mut kkt = DMatrix::<f64>::zeros(n + k, n + k);
         for j in 0..n {
             for idx in qp.p.colptr[j]..qp.p.colptr[j + 1] {
@@ -625,7 +717,7 @@ impl Polisher {
         for (i, &c) in qp.c.iter().enumerate() {
             rhs[i] = -c;
         }
-        for (r, &row) in qp.active.iter().enumerate() {
+        for (r, &row) in active.iter().enumerate() {
             for j in 0..n {
                 let v = if row < 2 * n {
                     match (row / 2 == j, row % 2) {
@@ -641,18 +733,33 @@ impl Polisher {
             }
             rhs[n + r] = qp.b[row];
         }
-        let Some(sol) = kkt.lu().solve(&rhs) else {
-            return;
-        };
+        kkt.lu()
+            .solve(&rhs)
+            .filter(|sol| sol.iter().all(|v| v.is_finite()))
+    }
+
+    /// Whether row `i` of the QP holds at `x` (to a relative 1e-9).
+    fn satisfies(&self, i: usize, x: &[f64]) -> bool {
+        let b = self.qp.b[i];
+        self.row_dot(i, x) <= b + 1e-9 * (1.0 + b.abs())
+    }
+
+    /// Whether `sol` ([`Polisher::on_active_set`]) is the QP's solution: its
+    /// multipliers non-negative and every row satisfied.
+    fn is_solution(&self, active: &[usize], sol: &DVector<f64>) -> bool {
+        let n = self.dof;
+        debug_assert_eq!(sol.len(), n + active.len());
         let x = &sol.as_slice()[..n];
-        let multipliers_ok = sol.iter().skip(n).all(|&y| y >= -1e-9);
-        let primal_ok = (0..self.qp.b.len())
-            .all(|i| self.row_dot(i, x) <= self.qp.b[i] + 1e-9 * (1.0 + self.qp.b[i].abs()));
-        if multipliers_ok && primal_ok && x.iter().all(|v| v.is_finite()) {
-            self.step.copy_from_slice(x);
-        }
+        sol.iter().skip(n).all(|&y| y >= -MULTIPLIER_TOLERANCE)
+            && (0..self.qp.b.len()).all(|i| self.satisfies(i, x))
     }
 }
+
+/// Most rounds of [`Polisher::solve_guessed`] before clarabel takes over.
+const ACTIVE_SET_ROUNDS: usize = 10;
+
+/// A multiplier at least this negative rules an active set out.
+const MULTIPLIER_TOLERANCE: f64 = 1e-9;
 
 /// Smallest distance among `contacts` (infinite when there are none).
 fn min_distance(contacts: &[Contact]) -> f64 {

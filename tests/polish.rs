@@ -321,7 +321,7 @@ fn never_turns_free_into_colliding() {
                     "{name}: clearance {d} < margin {margin} after polish ({r:?})"
                 );
                 assert!(chain.within_limits(&q, 0.0));
-                qp += r.qp_solves;
+                qp += r.qp_solves + r.active_set_solves;
             }
             assert!(qp > 0, "{name}: contacts never reached the QP");
         }
@@ -413,7 +413,8 @@ fn warm_start_follows_a_moving_goal() {
 
 /// The goal's 6-D error and the damped least-squares step (JᵀJ + λI)⁻¹Jᵀe,
 /// computed independently of the crate.
-fn damped_step(chain: &Chain, goal: &Isometry3<f64>, q: &[f64], lambda: f64) -> DVector<f64> {
+/// The step QP's linear model at `q`: the tip Jacobian and the pose error.
+fn linear_model(chain: &Chain, goal: &Isometry3<f64>, q: &[f64]) -> (DMatrix<f64>, DVector<f64>) {
     let n = chain.dof();
     let mut frames = vec![Isometry3::identity(); n + 1];
     chain.body_frames(q, &mut frames);
@@ -424,7 +425,12 @@ fn damped_step(chain: &Chain, goal: &Isometry3<f64>, q: &[f64], lambda: f64) -> 
     let dr = (goal.rotation * tip.rotation.inverse()).scaled_axis();
     let e = DVector::from_iterator(6, dp.iter().chain(dr.iter()).copied());
     let j = DMatrix::from_iterator(6, n, jac.iter().copied());
-    let h = j.transpose() * &j + DMatrix::identity(n, n) * lambda;
+    (j, e)
+}
+
+fn damped_step(chain: &Chain, goal: &Isometry3<f64>, q: &[f64], lambda: f64) -> DVector<f64> {
+    let (j, e) = linear_model(chain, goal, q);
+    let h = j.transpose() * &j + DMatrix::identity(chain.dof(), chain.dof()) * lambda;
     h.cholesky().unwrap().solve(&(j.transpose() * e))
 }
 
@@ -483,6 +489,86 @@ fn qp_agrees_with_closed_form_when_nothing_is_active() {
             }
         }
         eprintln!("{name}: QP vs closed form, worst |Δθ| difference {worst:.1e}");
+    }
+}
+
+#[test]
+fn a_guessed_active_set_is_the_qp_solution() {
+    // One step from starts far off the goal, some next to a ball: the damped
+    // step leaves the trust box or the limits, or crosses the ball, so the
+    // step QP has active rows. Where `Auto` solves it on a guessed active
+    // set, its step is feasible and no worse than clarabel's (`Always`);
+    // they differ where the damping leaves directions almost free and
+    // clarabel stops short (the planar chain's pose has three free rows).
+    let one = PolishSettings {
+        max_steps: 1,
+        tolerance: 0.0,
+        ..PolishSettings::default()
+    };
+    let always = PolishSettings {
+        qp: QpMode::Always,
+        ..one.clone()
+    };
+    for (name, chain) in all_robots() {
+        let n = chain.dof();
+        let mut rng = ChaCha8Rng::seed_from_u64(10);
+        let mut polisher = Polisher::new(&chain);
+        let (mut compared, mut with_contacts, mut agree, mut tries) = (0, 0, 0, 0);
+        while compared < 60 && tries < 20_000 {
+            tries += 1;
+            let target = chain.random_config(&mut rng);
+            let mut start = perturbed(&target, 0.3, &mut rng);
+            chain.clamp(&mut start);
+            let ball = Ball {
+                center: Ball::point_on_chain(&chain, &target, &mut rng),
+                radius: 0.04,
+                link_radius: 0.03,
+            };
+            let d = ball.clearance(&chain, &start);
+            let src = (0.0..one.influence)
+                .contains(&d)
+                .then_some(&ball as &dyn ContactSource);
+            let pose = chain.fk(&target);
+            let goal = Goal::Pose(pose);
+            let mut q_guess = start.clone();
+            let r = polisher.polish(&chain, &goal, &mut q_guess, src, &one);
+            let mut q_qp = start.clone();
+            let r_qp = polisher.polish(&chain, &goal, &mut q_qp, src, &always);
+            // Both steps taken (a step that does not lower the error is not).
+            if r.active_set_solves != 1 || q_guess == start || q_qp == start {
+                continue;
+            }
+            assert_eq!(r.qp_solves, 0, "{name}");
+            assert_eq!((r_qp.qp_solves, r_qp.active_set_solves), (1, 0), "{name}");
+            compared += 1;
+            with_contacts += usize::from(src.is_some());
+            let (j, e) = linear_model(&chain, &pose, &start);
+            let objective = |q: &[f64]| {
+                let step = DVector::from_iterator(n, q.iter().zip(&start).map(|(a, b)| a - b));
+                0.5 * (&j * &step - &e).norm_squared() + 0.5 * one.damping * step.norm_squared()
+            };
+            let (f_guess, f_qp) = (objective(&q_guess), objective(&q_qp));
+            assert!(
+                f_guess <= f_qp + 1e-9 * (1.0 + f_qp),
+                "{name}: guessed step {f_guess} worse than clarabel's {f_qp}"
+            );
+            assert!(chain.within_limits(&q_guess, 0.0), "{name}");
+            for (a, b) in q_guess.iter().zip(&start) {
+                assert!((a - b).abs() <= one.trust_radius + 1e-12, "{name}");
+            }
+            let diff = q_guess
+                .iter()
+                .zip(&q_qp)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            agree += usize::from(diff < 1e-6);
+        }
+        eprintln!(
+            "{name}: {compared} steps on a guessed active set ({with_contacts} with contacts), \
+             {agree} within 1e-6 of clarabel's"
+        );
+        assert_eq!(compared, 60, "{name}: too few constrained steps");
+        assert!(with_contacts > 0, "{name}: no contact row was ever active");
     }
 }
 
