@@ -638,15 +638,16 @@ impl Polisher {
         self.qp.active = active;
     }
 
-    /// The step QP ([`Polisher::set_qp`]) solved without clarabel, from a
-    /// guess of its active set: the rows the damped step in `self.step`
-    /// violates. Each round solves the QP with the guessed rows as
-    /// equalities, drops the rows whose multipliers come out negative and
-    /// adds those the answer violates (a primal–dual active-set method);
-    /// when neither is left, the answer meets the QP's optimality conditions
-    /// (the QP is strictly convex) and goes into `self.step`. False, with
-    /// `self.step` unchanged, after [`ACTIVE_SET_ROUNDS`] rounds or when a
-    /// guess is degenerate: clarabel then solves it.
+    /// The step QP ([`Polisher::set_qp`]) solved without clarabel, by a
+    /// guess of which rows hold with equality. From the damped step in
+    /// `self.step` (no row active), each round adds the most violated row
+    /// and solves the QP with the active rows as equalities, then drops the
+    /// rows whose multipliers come out negative, the most negative first,
+    /// solving again after each. Once no row is violated and no multiplier
+    /// is negative, the answer meets the optimality conditions of the
+    /// (strictly convex) QP and goes into `self.step`. False, with
+    /// `self.step` unchanged, after [`ACTIVE_SET_ROUNDS`] rounds or at a
+    /// singular system (dependent rows): clarabel then solves it.
     fn solve_guessed(&mut self) -> bool {
         let n = self.dof;
         let m = self.qp.b.len();
@@ -691,8 +692,9 @@ impl Polisher {
         found
     }
 
-    /// By how much row `i` of the QP fails at `x`, relative to the tolerance
-    /// of [`Polisher::satisfies`] (≤ 0: it holds).
+    /// How far row `i` of the QP is violated at `x`, scaled by `1 + |b_i|`,
+    /// beyond the tolerance of [`Polisher::satisfies`]: positive exactly
+    /// where that is false.
     fn violation(&self, i: usize, x: &[f64]) -> f64 {
         let b = self.qp.b[i];
         (self.row_dot(i, x) - b) / (1.0 + b.abs()) - 1e-9
