@@ -434,8 +434,8 @@ fn damped_step(chain: &Chain, goal: &Isometry3<f64>, q: &[f64], lambda: f64) -> 
     h.cholesky().unwrap().solve(&(j.transpose() * e))
 }
 
-#[test]
-fn qp_agrees_with_closed_form_when_nothing_is_active() {
+/// Settings for one polish step: the default mode and clarabel every step.
+fn one_step_settings() -> (PolishSettings, PolishSettings) {
     let one = PolishSettings {
         max_steps: 1,
         tolerance: 0.0,
@@ -445,6 +445,12 @@ fn qp_agrees_with_closed_form_when_nothing_is_active() {
         qp: QpMode::Always,
         ..one.clone()
     };
+    (one, always)
+}
+
+#[test]
+fn qp_agrees_with_closed_form_when_nothing_is_active() {
+    let (one, always) = one_step_settings();
     for (name, chain) in all_robots() {
         let mut rng = ChaCha8Rng::seed_from_u64(8);
         let mut polisher = Polisher::new(&chain);
@@ -500,15 +506,7 @@ fn a_guessed_active_set_is_the_qp_solution() {
     // set, its step is feasible and no worse than clarabel's (`Always`);
     // they differ where the damping leaves directions almost free and
     // clarabel stops short (the planar chain's pose has three free rows).
-    let one = PolishSettings {
-        max_steps: 1,
-        tolerance: 0.0,
-        ..PolishSettings::default()
-    };
-    let always = PolishSettings {
-        qp: QpMode::Always,
-        ..one.clone()
-    };
+    let (one, always) = one_step_settings();
     for (name, chain) in all_robots() {
         let n = chain.dof();
         let mut rng = ChaCha8Rng::seed_from_u64(10);
