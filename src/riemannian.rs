@@ -322,8 +322,17 @@ impl Cost<'_> {
     /// Cost at `x`, and its Euclidean gradient into `g` (if given).
     pub fn eval(&self, x: &[f64], g: Option<&mut [f64]>) -> f64 {
         match self.graph.dim {
-            2 => self.eval_k::<2>(x, g),
-            _ => self.eval_k::<3>(x, g),
+            2 => self.eval_k::<2>(x, g, None),
+            _ => self.eval_k::<3>(x, g, None),
+        }
+    }
+
+    /// Cost at `x`, its Euclidean gradient into `g` and [`Cost::linearize`]
+    /// into `lin`, in one pass over the terms.
+    pub fn eval_linearized(&self, x: &[f64], g: &mut [f64], lin: &mut Linearization) -> f64 {
+        match self.graph.dim {
+            2 => self.eval_k::<2>(x, Some(g), Some(lin)),
+            _ => self.eval_k::<3>(x, Some(g), Some(lin)),
         }
     }
 
@@ -339,9 +348,9 @@ impl Cost<'_> {
     /// The data every Hessian-vector product at `x` shares, into `lin`.
     pub fn linearize(&self, x: &[f64], lin: &mut Linearization) {
         match self.graph.dim {
-            2 => self.linearize_k::<2>(x, lin),
-            _ => self.linearize_k::<3>(x, lin),
-        }
+            2 => self.eval_k::<2>(x, None, Some(lin)),
+            _ => self.eval_k::<3>(x, None, Some(lin)),
+        };
     }
 
     /// Euclidean Hessian of the cost at `x` applied to `xi`, into `out`;
@@ -350,24 +359,6 @@ impl Cost<'_> {
         match self.graph.dim {
             2 => self.hess_k::<2>(x, lin, xi, out),
             _ => self.hess_k::<3>(x, lin, xi, out),
-        }
-    }
-
-    fn linearize_k<const K: usize>(&self, x: &[f64], lin: &mut Linearization) {
-        lin.active.clear();
-        lin.terms.clear();
-        for e in self.graph.edges.iter().chain(self.extra) {
-            let d = sub::<K>(x, e.u as usize, e.v as usize);
-            lin.terms.extend_from_slice(&d);
-            lin.terms.push(dot(&d, &d) - e.d2);
-        }
-        for (i, b) in self.graph.bounds.iter().enumerate() {
-            let (d, r) = violation::<K>(x, b);
-            if r > 0.0 {
-                lin.active.push(i as u32);
-                lin.terms.extend_from_slice(&d);
-                lin.terms.push(r);
-            }
         }
     }
 
@@ -458,9 +449,19 @@ impl Cost<'_> {
         }
     }
 
-    fn eval_k<const K: usize>(&self, x: &[f64], mut g: Option<&mut [f64]>) -> f64 {
+    /// Cost at `x`; with `g` its gradient, with `lin` the Hessian's data.
+    fn eval_k<const K: usize>(
+        &self,
+        x: &[f64],
+        mut g: Option<&mut [f64]>,
+        mut lin: Option<&mut Linearization>,
+    ) -> f64 {
         if let Some(g) = g.as_deref_mut() {
             g.fill(0.0);
+        }
+        if let Some(lin) = lin.as_deref_mut() {
+            lin.active.clear();
+            lin.terms.clear();
         }
         let mut f = 0.0;
         for e in self.graph.edges.iter().chain(self.extra) {
@@ -468,6 +469,10 @@ impl Cost<'_> {
             let d = sub::<K>(x, u, v);
             let r = dot(&d, &d) - e.d2;
             f += 0.5 * r * r;
+            if let Some(lin) = lin.as_deref_mut() {
+                lin.terms.extend_from_slice(&d);
+                lin.terms.push(r);
+            }
             if let Some(g) = g.as_deref_mut() {
                 for c in 0..K {
                     g[u * K + c] += 2.0 * r * d[c];
@@ -475,10 +480,15 @@ impl Cost<'_> {
                 }
             }
         }
-        for b in &self.graph.bounds {
+        for (i, b) in self.graph.bounds.iter().enumerate() {
             let (d, r) = violation::<K>(x, b);
             if r > 0.0 {
                 f += 0.5 * b.weight * r * r;
+                if let Some(lin) = lin.as_deref_mut() {
+                    lin.active.push(i as u32);
+                    lin.terms.extend_from_slice(&d);
+                    lin.terms.push(r);
+                }
                 if let Some(g) = g.as_deref_mut() {
                     let mut gd = [0.0; K];
                     for c in 0..K {
@@ -748,8 +758,7 @@ pub fn solve(
     };
 
     let mut radius = settings.initial_radius;
-    let mut f = cost.eval(x, Some(&mut ws.g));
-    cost.linearize(x, &mut ws.lin);
+    let mut f = cost.eval_linearized(x, &mut ws.g, &mut ws.lin);
     project(x, &mut ws.g, &ws.mask);
     let mut gnorm = vdot(&ws.g, &ws.g).sqrt();
     let mut iterations = 0;
@@ -852,8 +861,7 @@ pub fn solve(
         }
         if rho > settings.accept_ratio {
             x.copy_from_slice(&ws.trial);
-            f = cost.eval(x, Some(&mut ws.g));
-            cost.linearize(x, &mut ws.lin);
+            f = cost.eval_linearized(x, &mut ws.g, &mut ws.lin);
             project(x, &mut ws.g, &ws.mask);
             gnorm = vdot(&ws.g, &ws.g).sqrt();
         }
