@@ -174,6 +174,9 @@ pub struct Linearization {
     /// `dim + 1` numbers per known distance, then per active bound: the
     /// difference of the two ends and the residual.
     terms: Vec<f64>,
+    /// Per chirality term its residual and the gradient of the volume with
+    /// respect to the simplex's points (`dim` of the 3 used).
+    chirals: Vec<(f64, [[f64; 3]; 4])>,
 }
 
 impl Linearization {
@@ -462,6 +465,7 @@ impl Cost<'_> {
         if let Some(lin) = lin.as_deref_mut() {
             lin.active.clear();
             lin.terms.clear();
+            lin.chirals.clear();
         }
         let mut f = 0.0;
         for e in self.graph.edges.iter().chain(self.extra) {
@@ -503,6 +507,13 @@ impl Cost<'_> {
             let (det, grad) = det_grad::<K>(x, &ch.idx);
             let r = det - ch.vol;
             f += 0.5 * r * r;
+            if let Some(lin) = lin.as_deref_mut() {
+                let mut rows = [[0.0; 3]; 4];
+                for (row, g) in rows.iter_mut().zip(&grad) {
+                    row[..K].copy_from_slice(g);
+                }
+                lin.chirals.push((r, rows));
+            }
             if let Some(g) = g.as_deref_mut() {
                 for (k, row) in grad.iter().enumerate().take(K + 1) {
                     let i = ch.idx[k] as usize;
@@ -558,9 +569,7 @@ impl Cost<'_> {
             add_combo(out, &b.u, &h, 1.0);
             add_combo(out, &b.v, &h, -1.0);
         }
-        for ch in &self.graph.chirals {
-            let (det, grad) = det_grad::<K>(x, &ch.idx);
-            let r = det - ch.vol;
+        for (ch, &(r, grad)) in self.graph.chirals.iter().zip(&lin.chirals) {
             let mut dd = 0.0;
             for (k, row) in grad.iter().enumerate().take(K + 1) {
                 let i = ch.idx[k] as usize;
