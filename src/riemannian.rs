@@ -225,9 +225,12 @@ pub struct Cost<'a> {
 
 #[inline]
 fn sub<const K: usize>(x: &[f64], u: usize, v: usize) -> [f64; K] {
+    // Point-wise views: one bounds check per point, not per coordinate.
+    let (p, _) = x.as_chunks::<K>();
+    let (a, b) = (&p[u], &p[v]);
     let mut d = [0.0; K];
     for c in 0..K {
-        d[c] = x[u * K + c] - x[v * K + c];
+        d[c] = a[c] - b[c];
     }
     d
 }
@@ -243,10 +246,12 @@ fn dot<const K: usize>(a: &[f64; K], b: &[f64; K]) -> f64 {
 
 #[inline]
 fn combo_at<const K: usize>(x: &[f64], c: &crate::graph::Combo) -> [f64; K] {
+    let (pts, _) = x.as_chunks::<K>();
     let mut p = [0.0; K];
     for (i, w) in c.terms() {
+        let q = &pts[i];
         for k in 0..K {
-            p[k] += w * x[i * K + k];
+            p[k] += w * q[k];
         }
     }
     p
@@ -267,9 +272,11 @@ fn violation<const K: usize>(x: &[f64], b: &crate::graph::Bound) -> ([f64; K], f
 
 #[inline]
 fn add_combo<const K: usize>(out: &mut [f64], c: &crate::graph::Combo, v: &[f64; K], sign: f64) {
+    let (pts, _) = out.as_chunks_mut::<K>();
     for (i, w) in c.terms() {
+        let q = &mut pts[i];
         for k in 0..K {
-            out[i * K + k] += sign * w * v[k];
+            q[k] += sign * w * v[k];
         }
     }
 }
@@ -478,9 +485,12 @@ impl Cost<'_> {
                 lin.terms.push(r);
             }
             if let Some(g) = g.as_deref_mut() {
+                let (gp, _) = g.as_chunks_mut::<K>();
                 for c in 0..K {
-                    g[u * K + c] += 2.0 * r * d[c];
-                    g[v * K + c] -= 2.0 * r * d[c];
+                    gp[u][c] += 2.0 * r * d[c];
+                }
+                for c in 0..K {
+                    gp[v][c] -= 2.0 * r * d[c];
                 }
             }
         }
@@ -515,10 +525,11 @@ impl Cost<'_> {
                 lin.chirals.push((r, rows));
             }
             if let Some(g) = g.as_deref_mut() {
+                let (gp, _) = g.as_chunks_mut::<K>();
                 for (k, row) in grad.iter().enumerate().take(K + 1) {
-                    let i = ch.idx[k] as usize;
+                    let p = &mut gp[ch.idx[k] as usize];
                     for c in 0..K {
-                        g[i * K + c] += r * row[c];
+                        p[c] += r * row[c];
                     }
                 }
             }
@@ -531,24 +542,36 @@ impl Cost<'_> {
         out.fill(0.0);
         let edges = self.graph.edges.len() + self.extra.len();
         let (known, bounds) = lin.terms.split_at(edges * (K + 1));
-        for (e, t) in self
-            .graph
-            .edges
-            .iter()
-            .chain(self.extra)
-            .zip(known.chunks_exact(K + 1))
         {
-            let (u, v) = (e.u as usize, e.v as usize);
-            let s = sub::<K>(xi, u, v);
-            let (d, r) = (&t[..K], t[K]);
-            let mut ds = 0.0;
-            for c in 0..K {
-                ds += d[c] * s[c];
-            }
-            for c in 0..K {
-                let h = 4.0 * ds * d[c] + 2.0 * r * s[c];
-                out[u * K + c] += h;
-                out[v * K + c] -= h;
+            // Point-wise views: one bounds check per point, not per coordinate.
+            let (xi_p, _) = xi.as_chunks::<K>();
+            let (out_p, _) = out.as_chunks_mut::<K>();
+            for (e, t) in self
+                .graph
+                .edges
+                .iter()
+                .chain(self.extra)
+                .zip(known.chunks_exact(K + 1))
+            {
+                let (u, v) = (e.u as usize, e.v as usize);
+                let (a, b) = (&xi_p[u], &xi_p[v]);
+                let (d, r) = (&t[..K], t[K]);
+                let mut s = [0.0; K];
+                let mut ds = 0.0;
+                for c in 0..K {
+                    s[c] = a[c] - b[c];
+                    ds += d[c] * s[c];
+                }
+                let mut h = [0.0; K];
+                for c in 0..K {
+                    h[c] = 4.0 * ds * d[c] + 2.0 * r * s[c];
+                }
+                for c in 0..K {
+                    out_p[u][c] += h[c];
+                }
+                for c in 0..K {
+                    out_p[v][c] -= h[c];
+                }
             }
         }
         for (&i, t) in lin.active.iter().zip(bounds.chunks_exact(K + 1)) {
@@ -570,11 +593,12 @@ impl Cost<'_> {
             add_combo(out, &b.v, &h, -1.0);
         }
         for (ch, &(r, grad)) in self.graph.chirals.iter().zip(&lin.chirals) {
+            let (xi_p, _) = xi.as_chunks::<K>();
             let mut dd = 0.0;
             for (k, row) in grad.iter().enumerate().take(K + 1) {
-                let i = ch.idx[k] as usize;
+                let p = &xi_p[ch.idx[k] as usize];
                 for c in 0..K {
-                    dd += row[c] * xi[i * K + c];
+                    dd += row[c] * p[c];
                 }
             }
             // Second derivative of the determinant along xi.
@@ -609,10 +633,11 @@ impl Cost<'_> {
             for k in 0..K {
                 second[0][k] = -(second[1][k] + second[2][k] + second[3][k]);
             }
+            let (out_p, _) = out.as_chunks_mut::<K>();
             for (k, (row, srow)) in grad.iter().zip(&second).enumerate().take(K + 1) {
-                let i = ch.idx[k] as usize;
+                let p = &mut out_p[ch.idx[k] as usize];
                 for c in 0..K {
-                    out[i * K + c] += dd * row[c] + r * srow[c];
+                    p[c] += dd * row[c] + r * srow[c];
                 }
             }
         }
