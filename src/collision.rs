@@ -483,15 +483,15 @@ impl CollisionModel {
         let mut best: Option<Clearance> = None;
         let mut cutoff = Real::INFINITY;
         let mut consider = |hit: Option<Hit>, link: usize, other: Other, cutoff: &mut Real| {
-            if let Some(h) = hit {
-                if best.is_none_or(|b| h.dist < b.distance) {
-                    best = Some(Clearance {
-                        distance: h.dist,
-                        link,
-                        other,
-                    });
-                    *cutoff = h.dist;
-                }
+            if let Some(h) = hit
+                && best.is_none_or(|b| h.dist < b.distance)
+            {
+                best = Some(Clearance {
+                    distance: h.dist,
+                    link,
+                    other,
+                });
+                *cutoff = h.dist;
             }
         };
         for lp in &self.links {
@@ -655,16 +655,14 @@ fn signed<const WITNESS: bool>(
     p2: &Placed,
     cutoff: Real,
 ) -> Option<Hit> {
-    if !WITNESS {
-        if let (Geom::Capsule(c1), Geom::Ball(b2)) = (g1, g2) {
-            let c = p2.pose.translation;
-            let q = p1.segment.project_local_point(c, true).point;
-            return Some(Hit {
-                dist: (c - q).length() - c1.radius - b2.radius,
-                point1: q,
-                normal1: Vector::ZERO,
-            });
-        }
+    if !WITNESS && let (Geom::Capsule(c1), Geom::Ball(b2)) = (g1, g2) {
+        let c = p2.pose.translation;
+        let q = p1.segment.project_local_point(c, true).point;
+        return Some(Hit {
+            dist: (c - q).length() - c1.radius - b2.radius,
+            point1: q,
+            normal1: Vector::ZERO,
+        });
     }
     match (g1, g2) {
         (Geom::Ball(b1), Geom::Ball(b2)) => Some(ball_ball(

@@ -753,10 +753,10 @@ fn limit_revolute(
                 };
                 off > 1e-12 && off <= FRAME_TOL
             };
-            if let Some((_, far, _)) = best.filter(|x| x.2 >= min_r) {
-                if marginal(j, &chosen.1) || marginal(j + 1, &chosen.2) {
-                    chosen = place(perp(far));
-                }
+            if let Some((_, far, _)) = best.filter(|x| x.2 >= min_r)
+                && (marginal(j, &chosen.1) || marginal(j + 1, &chosen.2))
+            {
+                chosen = place(perp(far));
             }
             let (a, local, _) = chosen;
             b.virtuals[j].push(local);

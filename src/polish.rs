@@ -610,7 +610,11 @@ impl Polisher {
     fn row_dot(&self, i: usize, x: &[f64]) -> f64 {
         let n = self.dof;
         if i < 2 * n {
-            if i % 2 == 0 { x[i / 2] } else { -x[i / 2] }
+            if i.is_multiple_of(2) {
+                x[i / 2]
+            } else {
+                -x[i / 2]
+            }
         } else {
             let k = i - 2 * n;
             self.rows[k * n..(k + 1) * n]
@@ -630,10 +634,10 @@ impl Polisher {
         let mut active = std::mem::take(&mut self.qp.active);
         active.clear();
         active.extend((0..self.qp.b.len()).filter(|&i| dual[i] > slack[i]));
-        if let Some(sol) = self.on_active_set(&active) {
-            if self.is_solution(&active, &sol) {
-                self.step.copy_from_slice(&sol.as_slice()[..self.dof]);
-            }
+        if let Some(sol) = self.on_active_set(&active)
+            && self.is_solution(&active, &sol)
+        {
+            self.step.copy_from_slice(&sol.as_slice()[..self.dof]);
         }
         self.qp.active = active;
     }

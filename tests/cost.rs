@@ -103,14 +103,14 @@ fn test_point(c: &Case, rng: &mut impl Rng, noise: f64) -> Vec<f64> {
     let chain = &c.chain;
     let mut q = chain.random_config(rng);
     for (t, j) in q.iter_mut().zip(&chain.joints) {
-        if let Some(l) = j.limits {
-            if rng.random_bool(0.5) {
-                *t = if rng.random_bool(0.5) {
-                    l.upper + 0.3
-                } else {
-                    l.lower - 0.3
-                };
-            }
+        if let Some(l) = j.limits
+            && rng.random_bool(0.5)
+        {
+            *t = if rng.random_bool(0.5) {
+                l.upper + 0.3
+            } else {
+                l.lower - 0.3
+            };
         }
     }
     let mut frames = vec![Isometry3::identity(); chain.dof() + 1];
