@@ -822,14 +822,17 @@ pub fn solve(
         ws.eta.fill(0.0);
         ws.h_eta.fill(0.0);
         ws.r.copy_from_slice(&ws.g);
-        if precondition {
+        // Without a preconditioner z = r: r itself serves, and zᵀr = rᵀr.
+        let rr0 = vdot(&ws.r, &ws.r);
+        let mut z_r = if precondition {
             apply_blocks(dim, &ws.blocks, &ws.r, &mut ws.z);
+            vdot(&ws.z, &ws.r)
         } else {
-            ws.z.copy_from_slice(&ws.r);
-        }
-        let mut z_r = vdot(&ws.z, &ws.r);
-        let norm_r0 = vdot(&ws.r, &ws.r).sqrt();
-        for (d, z) in ws.delta.iter_mut().zip(&ws.z) {
+            rr0
+        };
+        let norm_r0 = rr0.sqrt();
+        let z = if precondition { &ws.z } else { &ws.r };
+        for (d, z) in ws.delta.iter_mut().zip(z) {
             *d = -z;
         }
         let (mut e_pe, mut e_pd, mut d_pd) = (0.0, 0.0, z_r);
@@ -856,19 +859,21 @@ pub fn solve(
             axpy(&mut ws.eta, alpha, &ws.delta);
             axpy(&mut ws.h_eta, alpha, &ws.h_delta);
             axpy(&mut ws.r, alpha, &ws.h_delta);
-            let norm_r = vdot(&ws.r, &ws.r).sqrt();
+            let rr = vdot(&ws.r, &ws.r);
+            let norm_r = rr.sqrt();
             if norm_r <= norm_r0 * norm_r0.powf(settings.cg_theta).min(settings.cg_kappa) {
                 break;
             }
-            if precondition {
+            let z_r_new = if precondition {
                 apply_blocks(dim, &ws.blocks, &ws.r, &mut ws.z);
+                vdot(&ws.z, &ws.r)
             } else {
-                ws.z.copy_from_slice(&ws.r);
-            }
-            let z_r_new = vdot(&ws.z, &ws.r);
+                rr
+            };
             let beta = z_r_new / z_r;
             z_r = z_r_new;
-            for (d, z) in ws.delta.iter_mut().zip(&ws.z) {
+            let z = if precondition { &ws.z } else { &ws.r };
+            for (d, z) in ws.delta.iter_mut().zip(z) {
                 *d = -z + beta * *d;
             }
             e_pd = beta * (e_pd + alpha * d_pd);
