@@ -52,8 +52,9 @@
 //! those whose multipliers come out negative leave, and the equality-
 //! constrained QP is solved exactly each round. A guess whose answer meets
 //! every inequality with non-negative multipliers is the QP's solution (the
-//! QP is strictly convex). Where no guess does within a few rounds, or one
-//! is degenerate, the QP goes to clarabel.
+//! QP is strictly convex; to the multipliers' absolute tolerance of 1e-9).
+//! Where no guess does within ten rows added, or a guess's system is
+//! singular, the QP goes to clarabel.
 //!
 //! ```
 //! use edmik::{Chain, Goal};
@@ -223,7 +224,9 @@ struct Qp {
     a: CscMatrix<f64>,
     c: Vec<f64>,
     b: Vec<f64>,
-    /// Rows found active in clarabel's solution.
+    /// The active set being tried (by [`Polisher::solve_guessed`], or read
+    /// off clarabel's solution by [`Polisher::refine_active_set`]); kept to
+    /// reuse its allocation.
     active: Vec<usize>,
     settings: DefaultSettings<f64>,
 }
@@ -650,8 +653,10 @@ impl Polisher {
     /// solving again after each. Once no row is violated and no multiplier
     /// is negative, the answer meets the optimality conditions of the
     /// (strictly convex) QP and goes into `self.step`. False, with
-    /// `self.step` unchanged, after [`ACTIVE_SET_ROUNDS`] rounds or at a
-    /// singular system (dependent rows): clarabel then solves it.
+    /// `self.step` unchanged, once [`ACTIVE_SET_ROUNDS`] rows have joined
+    /// without such an answer, or where a system is singular (exactly
+    /// dependent rows; nearly dependent ones give large multipliers of
+    /// opposite signs, and the negative one leaves): clarabel then solves it.
     fn solve_guessed(&mut self) -> bool {
         let n = self.dof;
         let m = self.qp.b.len();
@@ -660,7 +665,7 @@ impl Polisher {
         // The unconstrained minimiser, with no row active.
         let mut sol = DVector::from_column_slice(self.step.as_slice());
         let mut found = false;
-        'rounds: for _ in 0..ACTIVE_SET_ROUNDS {
+        'rounds: for round in 0..=ACTIVE_SET_ROUNDS {
             // The most violated row joins.
             let x = &sol.as_slice()[..n];
             let worst = (0..m)
@@ -672,6 +677,9 @@ impl Polisher {
                 found = self.is_solution(&active, &sol);
                 break;
             };
+            if round == ACTIVE_SET_ROUNDS {
+                break;
+            }
             active.push(i);
             let Some(s) = self.on_active_set(&active) else {
                 break;
@@ -696,12 +704,12 @@ impl Polisher {
         found
     }
 
-    /// How far row `i` of the QP is violated at `x`, scaled by `1 + |b_i|`,
-    /// beyond the tolerance of [`Polisher::satisfies`]: positive exactly
-    /// where that is false.
+    /// How far row `i` of the QP is violated at `x` beyond the tolerance of
+    /// [`Polisher::satisfies`], scaled by `1 + |b_i|`: positive exactly where
+    /// that is false.
     fn violation(&self, i: usize, x: &[f64]) -> f64 {
         let b = self.qp.b[i];
-        (self.row_dot(i, x) - b) / (1.0 + b.abs()) - 1e-9
+        (self.row_dot(i, x) - row_limit(b)) / (1.0 + b.abs())
     }
 
     /// The QP ([`Polisher::set_qp`]) with the rows `active` held as
@@ -746,8 +754,7 @@ impl Polisher {
 
     /// Whether row `i` of the QP holds at `x` (to a relative 1e-9).
     fn satisfies(&self, i: usize, x: &[f64]) -> bool {
-        let b = self.qp.b[i];
-        self.row_dot(i, x) <= b + 1e-9 * (1.0 + b.abs())
+        self.row_dot(i, x) <= row_limit(self.qp.b[i])
     }
 
     /// Whether `sol` ([`Polisher::on_active_set`]) is the QP's solution: its
@@ -761,11 +768,18 @@ impl Polisher {
     }
 }
 
-/// Most rounds of [`Polisher::solve_guessed`] before clarabel takes over.
+/// Most rows [`Polisher::solve_guessed`] adds before clarabel takes over.
 const ACTIVE_SET_ROUNDS: usize = 10;
 
-/// A multiplier at least this negative rules an active set out.
+/// A multiplier below this rules an active set out. It is absolute, as the
+/// multipliers scale with `‖Jᵀe‖`: close to the goal a guessed step may be
+/// optimal only to this (the step stays feasible either way).
 const MULTIPLIER_TOLERANCE: f64 = 1e-9;
+
+/// The largest value row `a·x ≤ b` may take: `b` plus a relative 1e-9.
+fn row_limit(b: f64) -> f64 {
+    b + 1e-9 * (1.0 + b.abs())
+}
 
 /// Smallest distance among `contacts` (infinite when there are none).
 fn min_distance(contacts: &[Contact]) -> f64 {
@@ -812,5 +826,89 @@ fn shape_jacobian(goal: &Goal, tip: &Isometry3<f64>, jac: &mut Matrix6xX<f64>) {
                 col[5] = w.z;
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// The QP's objective `½ xᵀPx + cᵀx` ([`Polisher::set_qp`]).
+    fn objective(p: &Polisher, x: &[f64]) -> f64 {
+        let qp = &p.qp;
+        let mut f: f64 = qp.c.iter().zip(x).map(|(c, x)| c * x).sum();
+        for j in 0..p.dof {
+            for idx in qp.p.colptr[j]..qp.p.colptr[j + 1] {
+                let i = qp.p.rowval[idx];
+                let v = qp.p.nzval[idx] * x[i] * x[j];
+                f += if i == j { 0.5 * v } else { v };
+            }
+        }
+        f
+    }
+
+    #[test]
+    fn guessed_active_sets_match_an_exhaustive_search() {
+        // Random step QPs (box rows and contact rows), small enough to try
+        // every active set: the feasible equality-constrained solution of
+        // least objective is the QP's optimum, and a guess must match it.
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let (mut guessed, mut fallbacks) = (0, 0);
+        for case in 0..3000 {
+            let n = rng.random_range(1..=4);
+            let chain = Chain::planar(n);
+            let mut p = Polisher::new(&chain);
+            for v in p.jac.iter_mut() {
+                *v = rng.random_range(-1.0..1.0);
+            }
+            let err = Vector6::from_fn(|_, _| rng.random_range(-0.5..0.5));
+            let lambda = [1e-6, 1e-3, 1e-1][case % 3];
+            for i in 0..n {
+                p.lo[i] = rng.random_range(-0.3..=0.0);
+                p.hi[i] = rng.random_range(0.0..=0.3);
+            }
+            p.rows.clear();
+            p.rhs.clear();
+            for _ in 0..rng.random_range(0..=3) {
+                p.rows.extend((0..n).map(|_| rng.random_range(-1.0..1.0)));
+                p.rhs.push(rng.random_range(0.0..0.1));
+            }
+            assert!(p.damped_step(&err, lambda));
+            p.set_qp(&err, lambda);
+            let before = p.step.clone();
+            if !p.solve_guessed() {
+                assert_eq!(p.step, before, "a failed guess leaves the step alone");
+                fallbacks += 1;
+                continue;
+            }
+            guessed += 1;
+            let x: Vec<f64> = p.step.iter().copied().collect();
+            let m = p.qp.b.len();
+            assert!(
+                (0..m).all(|i| p.satisfies(i, &x)),
+                "case {case}: infeasible"
+            );
+            let mut best = f64::INFINITY;
+            for mask in 0u32..(1 << m) {
+                let active: Vec<usize> = (0..m).filter(|i| mask >> i & 1 == 1).collect();
+                if active.len() > n {
+                    continue;
+                }
+                if let Some(sol) = p.on_active_set(&active) {
+                    let y = &sol.as_slice()[..n];
+                    if (0..m).all(|i| p.satisfies(i, y)) {
+                        best = best.min(objective(&p, y));
+                    }
+                }
+            }
+            let f = objective(&p, &x);
+            assert!(
+                f <= best + 1e-9 * (1.0 + best.abs()),
+                "case {case}: guessed objective {f} above the best {best}"
+            );
+        }
+        assert!(guessed > 2500, "{guessed} guessed, {fallbacks} to clarabel");
     }
 }

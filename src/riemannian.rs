@@ -164,9 +164,11 @@ pub struct Workspace {
 }
 
 /// What the Hessian needs of a point set, computed once per point and reused
-/// by every Hessian-vector product there ([`Cost::linearize`]): for each known
-/// distance and each active bound the difference vector and the residual, and
-/// the indices of the active bounds.
+/// by every Hessian-vector product there ([`Cost::linearize`], or with the
+/// cost and gradient in one pass [`Cost::eval_linearized`]): for each known
+/// distance and each active bound the difference vector and the residual,
+/// the indices of the active bounds, and each chirality term's residual and
+/// volume gradient.
 #[derive(Clone, Debug, Default)]
 pub struct Linearization {
     /// Bounds active at the point (violated: the only ones with a Hessian).
@@ -539,6 +541,11 @@ impl Cost<'_> {
 
     #[allow(clippy::needless_range_loop)]
     fn hess_k<const K: usize>(&self, x: &[f64], lin: &Linearization, xi: &[f64], out: &mut [f64]) {
+        debug_assert_eq!(
+            lin.chirals.len(),
+            self.graph.chirals.len(),
+            "linearised for another graph"
+        );
         out.fill(0.0);
         let edges = self.graph.edges.len() + self.extra.len();
         let (known, bounds) = lin.terms.split_at(edges * (K + 1));

@@ -434,6 +434,35 @@ fn damped_step(chain: &Chain, goal: &Isometry3<f64>, q: &[f64], lambda: f64) -> 
     h.cholesky().unwrap().solve(&(j.transpose() * e))
 }
 
+/// The step QP's clearance rows at `q`, as polish writes them: `a·Δθ ≤ r`
+/// with `a = −nᵀ J` (the witness point's linear Jacobian) and
+/// `r = max(d − margin, 0)`, for every contact closer than `influence`.
+fn contact_rows(
+    chain: &Chain,
+    src: &dyn ContactSource,
+    q: &[f64],
+    influence: f64,
+    margin: f64,
+) -> Vec<(Vec<f64>, f64)> {
+    let n = chain.dof();
+    let mut frames = vec![Isometry3::identity(); n + 1];
+    chain.body_frames(q, &mut frames);
+    let mut contacts = Vec::new();
+    src.contacts(chain, &frames, influence, &mut contacts);
+    let mut jac = Matrix6xX::zeros(n);
+    contacts
+        .iter()
+        .filter(|c| chain.links[c.link].body != 0)
+        .map(|c| {
+            chain.jacobian_into(&frames, chain.links[c.link].body, &c.point, &mut jac);
+            let a = (0..n)
+                .map(|j| -c.normal.dot(&jac.fixed_view::<3, 1>(0, j)))
+                .collect();
+            (a, (c.distance - margin).max(0.0))
+        })
+        .collect()
+}
+
 /// Settings for one polish step: the default mode and clarabel every step.
 fn one_step_settings() -> (PolishSettings, PolishSettings) {
     let one = PolishSettings {
@@ -512,6 +541,7 @@ fn a_guessed_active_set_is_the_qp_solution() {
         let mut rng = ChaCha8Rng::seed_from_u64(10);
         let mut polisher = Polisher::new(&chain);
         let (mut compared, mut with_contacts, mut agree, mut tries) = (0, 0, 0, 0);
+        let mut contact_rows_active = 0;
         while compared < 60 && tries < 20_000 {
             tries += 1;
             let target = chain.random_config(&mut rng);
@@ -550,9 +580,20 @@ fn a_guessed_active_set_is_the_qp_solution() {
                 f_guess <= f_qp + 1e-9 * (1.0 + f_qp),
                 "{name}: guessed step {f_guess} worse than clarabel's {f_qp}"
             );
-            assert!(chain.within_limits(&q_guess, 0.0), "{name}");
             for (a, b) in q_guess.iter().zip(&start) {
                 assert!((a - b).abs() <= one.trust_radius + 1e-12, "{name}");
+            }
+            // The linearised clearance rows at the start hold for the step.
+            if let Some(src) = src {
+                let step: Vec<f64> = q_guess.iter().zip(&start).map(|(a, b)| a - b).collect();
+                for (lhs, rhs) in contact_rows(&chain, src, &start, one.influence, one.margin) {
+                    let moved: f64 = lhs.iter().zip(&step).map(|(a, s)| a * s).sum();
+                    assert!(
+                        moved <= rhs + 1e-9 * (1.0 + rhs.abs()),
+                        "{name}: contact row {moved} > {rhs}"
+                    );
+                    contact_rows_active += usize::from(moved >= rhs - 1e-9);
+                }
             }
             let diff = q_guess
                 .iter()
@@ -562,11 +603,15 @@ fn a_guessed_active_set_is_the_qp_solution() {
             agree += usize::from(diff < 1e-6);
         }
         eprintln!(
-            "{name}: {compared} steps on a guessed active set ({with_contacts} with contacts), \
-             {agree} within 1e-6 of clarabel's"
+            "{name}: {compared} steps on a guessed active set ({with_contacts} next to the ball, \
+             {contact_rows_active} contact rows active), {agree} within 1e-6 of clarabel's"
         );
         assert_eq!(compared, 60, "{name}: too few constrained steps");
-        assert!(with_contacts > 0, "{name}: no contact row was ever active");
+        assert!(with_contacts > 0, "{name}: never next to the ball");
+        assert!(
+            contact_rows_active > 0,
+            "{name}: no contact row was ever active"
+        );
     }
 }
 
