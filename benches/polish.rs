@@ -1,5 +1,7 @@
-//! Polish from a perturbed solution (about 1 cm / 0.05 rad off): the
-//! closed-form fast path (`QpMode::Auto`) against clarabel on every step
+//! Polish from a perturbed solution: about 1 cm / 0.05 rad off, where the
+//! closed-form fast path (`QpMode::Auto`) takes every step, and about 0.3 rad
+//! off per joint, where the trust box holds steps back and `Auto` solves them
+//! on a guessed active set; each against clarabel on every step
 //! (`QpMode::Always`).
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -10,8 +12,14 @@ use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
 
 /// Goal configurations in the inner part of the limits, and starts perturbed
-/// so the tip is about 1 cm / 0.05 rad off.
-fn cases(chain: &Chain, count: usize) -> Vec<(Goal, Vec<f64>)> {
+/// by up to `noise` rad a joint whose tip errors (metres, radians) `keep`
+/// accepts.
+fn cases(
+    chain: &Chain,
+    count: usize,
+    noise: f64,
+    keep: impl Fn(f64, f64) -> bool,
+) -> Vec<(Goal, Vec<f64>)> {
     let mut rng = ChaCha8Rng::seed_from_u64(42);
     let mut out = Vec::new();
     while out.len() < count {
@@ -29,12 +37,11 @@ fn cases(chain: &Chain, count: usize) -> Vec<(Goal, Vec<f64>)> {
         let pose = chain.fk(&target);
         let mut start: Vec<f64> = target
             .iter()
-            .map(|t| t + rng.random_range(-0.02..0.02))
+            .map(|t| t + rng.random_range(-noise..noise))
             .collect();
         chain.clamp(&mut start);
         let (p, o) = Goal::Pose(pose).errors(&chain.fk(&start));
-        // About 1 cm / 0.05 rad off.
-        if (0.005..0.015).contains(&p) && o < 0.06 {
+        if keep(p, o) {
             out.push((Goal::Pose(pose), start));
         }
     }
@@ -52,9 +59,17 @@ fn bench(c: &mut Criterion) {
             eprintln!("note: {path} not found, skipping {name}");
             continue;
         };
-        let cases = cases(&chain, 64);
+        let near = cases(&chain, 64, 0.02, |p, o| {
+            (0.005..0.015).contains(&p) && o < 0.06
+        });
+        let far = cases(&chain, 64, 0.3, |_, o| o > 0.3);
         let mut polisher = Polisher::new(&chain);
-        for (mode, label) in [(QpMode::Auto, "fast"), (QpMode::Always, "qp")] {
+        for (cases, mode, label) in [
+            (&near, QpMode::Auto, "fast"),
+            (&near, QpMode::Always, "qp"),
+            (&far, QpMode::Auto, "far/guess"),
+            (&far, QpMode::Always, "far/qp"),
+        ] {
             let settings = PolishSettings {
                 qp: mode,
                 ..PolishSettings::default()
@@ -69,20 +84,23 @@ fn bench(c: &mut Criterion) {
                     black_box(polisher.polish(&chain, goal, &mut q, None, &settings))
                 })
             });
-            // Steps and QP solves per polish, for the record.
-            let (mut steps, mut qp, mut conv) = (0, 0, 0);
-            for (goal, start) in &cases {
+            // Steps, clarabel calls and guessed steps per polish, for the record.
+            let (mut steps, mut qp, mut guessed, mut conv) = (0, 0, 0, 0);
+            for (goal, start) in cases {
                 q.copy_from_slice(start);
                 let r = polisher.polish(&chain, goal, &mut q, None, &settings);
                 steps += r.steps;
                 qp += r.qp_solves;
+                guessed += r.active_set_solves;
                 conv += usize::from(r.converged);
             }
             let n = cases.len() as f64;
             eprintln!(
-                "polish/{name}/{label}: {:.2} steps, {:.2} QP solves per polish, {conv}/{} converged",
+                "polish/{name}/{label}: {:.2} steps, {:.2} clarabel calls and {:.2} guessed \
+                 steps per polish, {conv}/{} converged",
                 steps as f64 / n,
                 qp as f64 / n,
+                guessed as f64 / n,
                 cases.len()
             );
         }
