@@ -549,36 +549,30 @@ impl Cost<'_> {
         out.fill(0.0);
         let edges = self.graph.edges.len() + self.extra.len();
         let (known, bounds) = lin.terms.split_at(edges * (K + 1));
+        let (out_p, _) = out.as_chunks_mut::<K>();
+        for (e, t) in self
+            .graph
+            .edges
+            .iter()
+            .chain(self.extra)
+            .zip(known.chunks_exact(K + 1))
         {
-            // Point-wise views: one bounds check per point, not per coordinate.
-            let (xi_p, _) = xi.as_chunks::<K>();
-            let (out_p, _) = out.as_chunks_mut::<K>();
-            for (e, t) in self
-                .graph
-                .edges
-                .iter()
-                .chain(self.extra)
-                .zip(known.chunks_exact(K + 1))
-            {
-                let (u, v) = (e.u as usize, e.v as usize);
-                let (a, b) = (&xi_p[u], &xi_p[v]);
-                let (d, r) = (&t[..K], t[K]);
-                let mut s = [0.0; K];
-                let mut ds = 0.0;
-                for c in 0..K {
-                    s[c] = a[c] - b[c];
-                    ds += d[c] * s[c];
-                }
-                let mut h = [0.0; K];
-                for c in 0..K {
-                    h[c] = 4.0 * ds * d[c] + 2.0 * r * s[c];
-                }
-                for c in 0..K {
-                    out_p[u][c] += h[c];
-                }
-                for c in 0..K {
-                    out_p[v][c] -= h[c];
-                }
+            let (u, v) = (e.u as usize, e.v as usize);
+            let s = sub::<K>(xi, u, v);
+            let (d, r) = (&t[..K], t[K]);
+            let mut ds = 0.0;
+            for c in 0..K {
+                ds += d[c] * s[c];
+            }
+            let mut h = [0.0; K];
+            for c in 0..K {
+                h[c] = 4.0 * ds * d[c] + 2.0 * r * s[c];
+            }
+            for c in 0..K {
+                out_p[u][c] += h[c];
+            }
+            for c in 0..K {
+                out_p[v][c] -= h[c];
             }
         }
         for (&i, t) in lin.active.iter().zip(bounds.chunks_exact(K + 1)) {
