@@ -50,8 +50,9 @@ struct TableArgs {
     #[arg(long, default_value = "../shared/robots")]
     robots: PathBuf,
     /// `paper`: the paper's protocol (one attempt from the zero
-    /// configuration). `free-space`: twelve real arms from `--robots` with
-    /// the default pipeline (polish, up to 50 attempts).
+    /// configuration; `--attempts` allows more, outside the protocol).
+    /// `free-space`: twelve real arms from `--robots` with the default
+    /// pipeline (polish, up to 50 attempts).
     #[arg(long, default_value = "paper")]
     suite: Suite,
     /// Where each trial's first attempt starts: `zero` (the zero
@@ -188,6 +189,11 @@ struct BatchArgs {
     /// Folder of the URDFs named by reference files.
     #[arg(long)]
     robots: Option<PathBuf>,
+    /// Only the scenes named here (comma-separated, as the `scene` column
+    /// prints them: a reference file's `panda/icosahedron`); a name that no
+    /// file holds is an error.
+    #[arg(long, value_delimiter = ',')]
+    only: Vec<String>,
     /// Worker threads (answers do not depend on it; timings do).
     #[arg(long, default_value_t = 1)]
     threads: usize,
@@ -242,8 +248,10 @@ fn table(a: TableArgs) -> edmik::Result<ExitCode> {
     let mut settings = a.pipeline.settings();
     let (mut specs, notes) = match a.suite {
         Suite::Paper => {
-            // The protocol: one attempt.
-            settings.max_attempts = 1;
+            // The protocol: one attempt, unless asked otherwise.
+            if a.pipeline.attempts.is_none() {
+                settings.max_attempts = 1;
+            }
             eval::table_rows(&a.ur10, Some(a.robots.as_path()))?
         }
         Suite::FreeSpace => {
@@ -568,6 +576,7 @@ fn batch(a: BatchArgs) -> edmik::Result<ExitCode> {
             "+polish%"
         );
     }
+    let mut named = vec![false; a.only.len()];
     for path in &a.scenes {
         let scenes = match edmik::scene::load_any(path, a.robots.as_deref()) {
             Ok(s) => s,
@@ -578,6 +587,12 @@ fn batch(a: BatchArgs) -> edmik::Result<ExitCode> {
             }
         };
         for scene in &scenes {
+            if !a.only.is_empty() {
+                let Some(k) = a.only.iter().position(|n| *n == scene.name) else {
+                    continue;
+                };
+                named[k] = true;
+            }
             match eval::run_scene(
                 scene,
                 &settings,
@@ -620,6 +635,11 @@ fn batch(a: BatchArgs) -> edmik::Result<ExitCode> {
                 }
             }
         }
+    }
+    for (name, _) in a.only.iter().zip(&named).filter(|(_, found)| !**found) {
+        let e = format!("--only: no scene named {name:?} in the files given");
+        eprintln!("edmik: {e}");
+        errors.push(json!({ "scene": name, "error": e }));
     }
     if a.json {
         println!("{}", json!({ "scenes": runs, "errors": errors }));

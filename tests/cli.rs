@@ -102,6 +102,64 @@ fn batch_json_has_the_documented_fields_and_a_bad_scene_does_not_stop_it() {
 }
 
 #[test]
+fn batch_only_runs_the_named_scenes() {
+    let (code, out, _) = edmik(&[
+        "batch",
+        "scenes/example.toml",
+        "scenes/planar-10-spheres.toml",
+        "--only",
+        "planar-10-spheres",
+        "--no-ablation",
+        "--json",
+    ]);
+    assert_eq!(code, 0);
+    let v = json(&out);
+    let names: Vec<&str> = v["scenes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["scene"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["planar-10-spheres"]);
+    // A name that no file holds is bad input: reported, exit status 2.
+    let (code, out, err) = edmik(&[
+        "batch",
+        "scenes/planar-10-spheres.toml",
+        "--only",
+        "planar-10-spheres,no-such-scene",
+        "--no-ablation",
+        "--json",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("no-such-scene"), "{err}");
+    let v = json(&out);
+    assert_eq!(v["scenes"].as_array().unwrap().len(), 1);
+    assert_eq!(v["errors"].as_array().unwrap().len(), 1);
+}
+
+#[test]
+fn the_paper_suite_makes_one_attempt_unless_asked_for_more() {
+    let rows = |extra: &[&str]| {
+        let mut args = vec!["table", "--rows", "planar-10", "--json"];
+        args.extend_from_slice(extra);
+        let (code, out, _) = edmik(&args);
+        assert_eq!(code, 0);
+        json(&out)["rows"].as_array().unwrap().clone()
+    };
+    let one = rows(&[]);
+    assert!(one.iter().all(|r| r["mean_attempts"] == 1.0));
+    let more = rows(&["--attempts", "50"]);
+    // planar-10* has local minima that one attempt does not leave.
+    let (a, b) = (&one[1], &more[1]);
+    assert_eq!(
+        (a["limits"].as_bool(), b["limits"].as_bool()),
+        (Some(true), Some(true))
+    );
+    assert!(b["mean_attempts"].as_f64().unwrap() > 1.0);
+    assert!(b["success_rate"].as_f64().unwrap() > a["success_rate"].as_f64().unwrap());
+}
+
+#[test]
 fn solve_reports_unreachable_goals_and_exits_non_zero() {
     let (code, out, _) = edmik(&["solve", "scenes/ur10-unreachable.toml", "--json"]);
     assert_eq!(code, 1);
