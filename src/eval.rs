@@ -147,34 +147,52 @@ pub fn paper_figures(robot: &str, limits: bool) -> Option<(f64, f64)> {
     })
 }
 
-/// Runs one row of the table: `trials` goals from forward kinematics of random
-/// configurations within limits, each solved from `start` with `settings`
-/// (the paper's protocol: [`Start::Zero`], `max_attempts = 1`). Only the
-/// solve is timed (the graph of a row with random limits is rebuilt for every
-/// trial, and the start chosen, before its clock starts).
-pub fn run_row(spec: &RowSpec, trials: usize, seed: u64, settings: &Settings, start: Start) -> Row {
+/// The trials of a row, in order: for each, `f` gets the chain with the
+/// trial's limits (random symmetric ones, ≥ 0.2 rad about 0, drawn anew for
+/// each trial where the row draws them: then `new_limits` is true) and a goal
+/// from forward kinematics of a random configuration within them. The same
+/// `spec`, `trials` and `seed` give the same trials.
+pub fn for_each_trial(
+    spec: &RowSpec,
+    trials: usize,
+    seed: u64,
+    mut f: impl FnMut(&Chain, bool, &Goal),
+) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut chain = spec.chain.clone();
-    let mut solver = Solver::new(chain.clone(), settings.clone());
-    let mut times = Vec::with_capacity(trials);
-    let (mut solved, mut iterations, mut attempts, mut first) = (0, 0, 0, 0);
-    let (mut max_pe, mut max_oe) = (0.0f64, 0.0f64);
     for _ in 0..trials {
         if spec.random_limits {
             let w: Vec<f64> = (0..chain.limitable_joints())
                 .map(|_| rng.random_range(0.2..=std::f64::consts::PI))
                 .collect();
             chain.set_symmetric_limits(&w);
-            solver = Solver::new(chain.clone(), settings.clone());
         }
         let q = chain.random_config(&mut rng);
         let goal = goal_of(&chain, &q);
-        solver.prepare(&goal);
+        f(&chain, spec.random_limits, &goal);
+    }
+}
+
+/// Runs one row of the table: `trials` goals from forward kinematics of random
+/// configurations within limits, each solved from `start` with `settings`
+/// (the paper's protocol: [`Start::Zero`], `max_attempts = 1`). Only the
+/// solve is timed (the graph of a row with random limits is rebuilt for every
+/// trial, and the start chosen, before its clock starts).
+pub fn run_row(spec: &RowSpec, trials: usize, seed: u64, settings: &Settings, start: Start) -> Row {
+    let mut solver = Solver::new(spec.chain.clone(), settings.clone());
+    let mut times = Vec::with_capacity(trials);
+    let (mut solved, mut iterations, mut attempts, mut first) = (0, 0, 0, 0);
+    let (mut max_pe, mut max_oe) = (0.0f64, 0.0f64);
+    for_each_trial(spec, trials, seed, |chain, new_limits, goal| {
+        if new_limits {
+            solver = Solver::new(chain.clone(), settings.clone());
+        }
+        solver.prepare(goal);
         let q0 = match start {
             Start::Zero => chain.neutral(),
-            Start::Default => solver.start_for(&goal),
+            Start::Default => solver.start_for(goal),
         };
-        let sol = solver.solve_from(&goal, &q0);
+        let sol = solver.solve_from(goal, &q0);
         times.push(sol.time);
         iterations += sol.iterations;
         attempts += sol.attempts;
@@ -184,7 +202,7 @@ pub fn run_row(spec: &RowSpec, trials: usize, seed: u64, settings: &Settings, st
             max_pe = max_pe.max(sol.position_error);
             max_oe = max_oe.max(sol.orientation_error);
         }
-    }
+    });
     let t = Timing::of(&times);
     Row {
         robot: spec.robot.clone(),

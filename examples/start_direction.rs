@@ -1,0 +1,89 @@
+//! Where the paper's single attempt from the zero configuration fails:
+//! success binned by the angle about the base between each goal and the
+//! start's tip, for the table's planar-10* and Panda rows (the same 1000
+//! goals as `edmik table`), and the Panda from other fixed starts.
+//!
+//! `cargo run --release --example start_direction`
+
+use std::f64::consts::PI;
+use std::path::Path;
+
+use edmik::eval::{self, RowSpec};
+use edmik::{Chain, Goal, Settings, Solver, Status};
+
+/// Solved and all goals per 30° bin of the angle about the base z axis
+/// between the goal's position and the tip of `start`.
+fn by_direction(spec: &RowSpec, start: &dyn Fn(&Chain) -> Vec<f64>) -> [(usize, usize); 6] {
+    let settings = Settings {
+        max_attempts: 1,
+        ..Settings::default()
+    };
+    let mut solver = Solver::new(spec.chain.clone(), settings.clone());
+    let mut bins = [(0, 0); 6];
+    let seed = eval::row_seed(0, spec);
+    eval::for_each_trial(spec, 1000, seed, |chain, new_limits, goal: &Goal| {
+        if new_limits {
+            solver = Solver::new(chain.clone(), settings.clone());
+        }
+        let q0 = start(chain);
+        let tip = chain.fk(&q0).translation.vector;
+        let p = goal.position();
+        let turn = (p.y.atan2(p.x) - tip.y.atan2(tip.x)).rem_euclid(2.0 * PI);
+        let angle = turn.min(2.0 * PI - turn);
+        let bin = &mut bins[((angle / PI * 6.0) as usize).min(5)];
+        bin.0 += usize::from(solver.solve_from(goal, &q0).status == Status::Solved);
+        bin.1 += 1;
+    });
+    bins
+}
+
+fn print(label: &str, bins: &[(usize, usize); 6]) {
+    let (solved, all) = bins.iter().fold((0, 0), |s, b| (s.0 + b.0, s.1 + b.1));
+    println!("{label}: {solved}/{all} solved");
+    for (k, (s, n)) in bins.iter().enumerate() {
+        println!("  {:>3}–{:>3}°: {s}/{n}", 30 * k, 30 * (k + 1));
+    }
+}
+
+fn main() -> edmik::Result<()> {
+    let robots = Path::new("../shared/robots");
+    let (rows, notes) = eval::table_rows(Path::new("scenes/robots/ur10.urdf"), Some(robots))?;
+    for note in notes {
+        eprintln!("note: {note}");
+    }
+    let row = |name: &str, random_limits: bool| {
+        rows.iter()
+            .find(|r| r.robot == name && r.random_limits == random_limits)
+    };
+    if let Some(spec) = row("planar-10", true) {
+        print(
+            "planar-10*, zero start",
+            &by_direction(spec, &|c| c.neutral()),
+        );
+    }
+    if let Some(spec) = row("panda", false) {
+        print("panda, zero start", &by_direction(spec, &|c| c.neutral()));
+        for (j, angle) in [
+            (5, 0.3),
+            (5, 1.0),
+            (5, 1.87),
+            (3, -1.0),
+            (3, -2.0),
+            (1, 0.3),
+            (0, 0.5),
+        ] {
+            let start = move |c: &Chain| {
+                let mut q = c.neutral();
+                q[j] = angle;
+                q
+            };
+            let bins = by_direction(spec, &start);
+            let solved: usize = bins.iter().map(|b| b.0).sum();
+            println!(
+                "panda, zero start with joint {} at {angle}: {solved}/1000",
+                j + 1
+            );
+        }
+    }
+    Ok(())
+}
