@@ -17,6 +17,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::collision::{self, Clearance, CollisionModel, CollisionSettings, Other};
+use crate::continuation::GoalPath;
 use crate::graph::{Edge, GoalKind, Graph, GraphSettings, Sphere};
 use crate::polish::{ContactSource, PolishReport, PolishSettings, Polisher};
 use crate::recover;
@@ -97,6 +98,33 @@ pub struct Settings {
     /// combination of them. An answer's flips cost a few forward-kinematics
     /// and parry queries, an attempt a few hundred.
     pub flips: bool,
+    /// Which chains follow a path of goals from the start's tip pose to the
+    /// goal before they solve for the goal itself (see
+    /// [`continuation`](crate::continuation)), in free space. Among
+    /// obstacles the path's goals take no account of them; there the
+    /// bundled and reference scenes solved every goal either way, the Panda's
+    /// in 10–40 % more time with the path.
+    pub continuation: Continuation,
+    /// Smallest turn about the first joint's axis, from the start's tip to
+    /// the goal, at which an attempt follows the path (radians; 0: wherever
+    /// the start's tip is more than one stage away). A start that faces its
+    /// goal gains little from the path: from the solver's own start, which
+    /// turns the first joint to face the goal, the free-space suite's
+    /// redundant arms solved as many goals at their first attempt without
+    /// it, in half the time.
+    pub continuation_gate: f64,
+    /// Most stages of that path (the goal itself is the last).
+    pub continuation_stages: usize,
+    /// Longest move of the goal's position per stage, as a fraction of the
+    /// chain's reach.
+    pub continuation_step: f64,
+    /// Largest turn of the goal's orientation per stage, radians.
+    pub continuation_turn: f64,
+    /// Most trust-region iterations per stage before the goal moves on
+    /// (they count towards the attempt's budget).
+    pub continuation_iterations: usize,
+    /// Cost (model units) at which a stage ends and the goal moves on.
+    pub continuation_tolerance: f64,
     /// The polish step's settings (its margin is replaced by `margin`).
     pub polish_settings: PolishSettings,
     /// Collision geometry settings.
@@ -160,6 +188,13 @@ impl Default for Settings {
             stall_window: 3,
             stall_polish_within: 0.01,
             flips: true,
+            continuation: Continuation::RedundantArms,
+            continuation_gate: std::f64::consts::FRAC_PI_4,
+            continuation_stages: 8,
+            continuation_step: 0.2,
+            continuation_turn: std::f64::consts::FRAC_PI_4,
+            continuation_iterations: 25,
+            continuation_tolerance: 1e-2,
             polish_settings: PolishSettings::default(),
             collision: CollisionSettings::default(),
             margin: 0.0,
@@ -186,6 +221,21 @@ impl Settings {
             ..Settings::default()
         }
     }
+}
+
+/// Which chains follow a [goal path](crate::continuation) from the start's
+/// tip pose before they solve for the goal itself.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Continuation {
+    /// None: every attempt solves for the goal straight away.
+    Off,
+    /// Revolute arms with more joints than the goal constrains (the Panda and
+    /// the KUKA iiwa 14 for pose goals).
+    #[default]
+    RedundantArms,
+    /// Every chain with more joints than the goal constrains, the built-in
+    /// planar and spherical chains too.
+    Redundant,
 }
 
 /// Outcome of a solve.
@@ -877,6 +927,9 @@ impl Solver {
         let mut total: Option<Report> = None;
         // Iterations and cost where the current stall window began.
         let mut mark = (0, f64::INFINITY);
+        if let Some(path) = self.goal_path(model, goal) {
+            total = Some(self.follow(graph, chain, goal, &path, &tr));
+        }
         loop {
             let used = total.map_or(0, |t| t.iterations);
             tr.max_iterations = chunk.min(budget - used);
@@ -966,6 +1019,94 @@ impl Solver {
             }
             return (a, sum);
         }
+    }
+
+    /// The goal path an attempt from `self.q` follows first, if any: in free
+    /// space where the settings ask for one, the start's tip must turn about the first
+    /// joint's axis by more than the gate, and it is more than one stage away
+    /// from `goal`.
+    fn goal_path(&mut self, model: &Model, goal: &Goal) -> Option<GoalPath> {
+        let chain = &model.chain;
+        let on = match self.settings.continuation {
+            Continuation::Off => false,
+            Continuation::RedundantArms => chain.kind == ChainKind::Arm && redundant(chain, goal),
+            Continuation::Redundant => redundant(chain, goal),
+        };
+        if !on || !model.obstacles.is_empty() || self.settings.continuation_stages < 2 {
+            return None;
+        }
+        chain.body_frames(&self.q, &mut self.frames);
+        let first = &chain.joints[0];
+        let path = GoalPath::new(
+            Point3::from(first.origin.translation.vector),
+            first.origin.rotation * first.axis,
+            &chain.tip_pose(&self.frames),
+            goal,
+        );
+        (path.turn().abs() > self.settings.continuation_gate && self.stages(&path, chain) > 1)
+            .then_some(path)
+    }
+
+    fn stages(&self, path: &GoalPath, chain: &Chain) -> usize {
+        let s = &self.settings;
+        path.stages(
+            s.continuation_step * chain.reach(),
+            s.continuation_turn,
+            s.continuation_stages,
+        )
+    }
+
+    /// Solves for the goals along `path` but the last, each from the answer
+    /// to the one before, and puts the anchors back at `goal`. The
+    /// iterations spent, in a report.
+    fn follow(
+        &mut self,
+        graph: &Graph,
+        chain: &Chain,
+        goal: &Goal,
+        path: &GoalPath,
+        tr: &TrustRegionSettings,
+    ) -> Report {
+        let anchors = self.settings.anchors;
+        let stages = self.stages(path, chain);
+        let mut stage_tr = tr.clone();
+        stage_tr.max_iterations = self.settings.continuation_iterations;
+        stage_tr.cost_tolerance = self.settings.continuation_tolerance;
+        let mut total: Option<Report> = None;
+        for k in 1..stages {
+            let g = path.at(k as f64 / stages as f64);
+            // Fixed anchors move with the stage's goal; free ones follow
+            // their known distances there.
+            if anchors == Anchors::Fixed || k == 1 {
+                graph.place_anchors(chain, &g, &mut self.x);
+            }
+            if anchors == Anchors::Free {
+                graph.place_anchors(chain, &g, &mut self.target);
+                self.extra.clear();
+                graph.anchor_edges(&self.target, &mut self.extra);
+            }
+            let cost = Cost {
+                graph,
+                extra: &self.extra,
+            };
+            let report = riemannian::solve(&cost, anchors, &mut self.x, &mut self.ws, &stage_tr);
+            total = Some(match total {
+                Some(t) => Report {
+                    iterations: t.iterations + report.iterations,
+                    inner_iterations: t.inner_iterations + report.inner_iterations,
+                    ..report
+                },
+                None => report,
+            });
+        }
+        if anchors == Anchors::Fixed {
+            graph.place_anchors(chain, goal, &mut self.x);
+        } else {
+            graph.place_anchors(chain, goal, &mut self.target);
+            self.extra.clear();
+            graph.anchor_edges(&self.target, &mut self.extra);
+        }
+        total.expect("a path of at least two stages")
     }
 
     /// An answer `a` (in `self.q`) that reaches the goal but collides: its

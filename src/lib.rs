@@ -2,6 +2,7 @@
 #![warn(missing_docs)]
 
 pub mod collision;
+pub mod continuation;
 pub mod error;
 pub mod eval;
 pub mod graph;
@@ -14,7 +15,7 @@ pub mod scene;
 
 pub use collision::{Clearance, CollisionModel, CollisionSettings};
 pub use error::{Error, Result};
-pub use ik::{Settings, Solution, Solver, Status};
+pub use ik::{Continuation, Settings, Solution, Solver, Status};
 pub use nalgebra;
 pub use polish::{PolishSettings, Polisher};
 pub use robot::{Chain, ChainKind, Collider, Joint, Limits, Link, Shape};

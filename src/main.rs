@@ -5,7 +5,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use edmik::eval::{self, Row};
-use edmik::ik::{Settings, Solution};
+use edmik::ik::{Continuation, Settings, Solution};
 use edmik::nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
 use edmik::{Chain, Goal, Solver};
 use serde_json::json;
@@ -105,6 +105,20 @@ struct PipelineArgs {
     /// `time_budget_ms`; 0: no budget, attempts only).
     #[arg(long, value_parser = budget_ms)]
     time_budget_ms: Option<std::time::Duration>,
+    /// Which chains follow a path of goals from the start's tip pose to the
+    /// goal first, where the tip must turn about the first joint's axis.
+    #[arg(long, value_enum, default_value_t = ContinuationArg::RedundantArms)]
+    continuation: ContinuationArg,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum ContinuationArg {
+    /// Never.
+    Off,
+    /// Revolute arms with more joints than the goal constrains.
+    RedundantArms,
+    /// Every chain with more joints than the goal constrains.
+    Redundant,
 }
 
 impl PipelineArgs {
@@ -125,6 +139,11 @@ impl PipelineArgs {
         if let Some(budget) = self.overrides().time_budget {
             s.time_budget = budget;
         }
+        s.continuation = match self.continuation {
+            ContinuationArg::Off => Continuation::Off,
+            ContinuationArg::RedundantArms => Continuation::RedundantArms,
+            ContinuationArg::Redundant => Continuation::Redundant,
+        };
         s
     }
 

@@ -160,6 +160,36 @@ fn the_paper_suite_makes_one_attempt_unless_asked_for_more() {
 }
 
 #[test]
+fn the_goal_path_can_be_switched_off() {
+    // The project's own Panda: from the zero configuration, the goal path
+    // solves more goals (96 against 91 of 100 at this seed).
+    let row = |continuation: &str| {
+        let args = [
+            "table",
+            "--rows",
+            "panda",
+            "--robots",
+            "scenes/robots",
+            "--trials",
+            "100",
+            "--continuation",
+            continuation,
+            "--json",
+        ];
+        let (code, out, _) = edmik(&args);
+        assert_eq!(code, 0);
+        json(&out)["rows"][0].clone()
+    };
+    let (on, off) = (row("redundant-arms"), row("off"));
+    assert_eq!(on["robot"], "panda");
+    let rate = |r: &serde_json::Value| r["success_rate"].as_f64().unwrap();
+    assert!(rate(&on) > rate(&off), "{on} {off}");
+    let (code, _, err) = edmik(&["table", "--continuation", "sometimes"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("sometimes"), "{err}");
+}
+
+#[test]
 fn solve_reports_unreachable_goals_and_exits_non_zero() {
     let (code, out, _) = edmik(&["solve", "scenes/ur10-unreachable.toml", "--json"]);
     assert_eq!(code, 1);

@@ -6,7 +6,7 @@ mod common;
 
 use edmik::nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
 use edmik::riemannian::Anchors;
-use edmik::{Chain, ChainKind, Goal, Settings, Solver, Status};
+use edmik::{Chain, ChainKind, Continuation, Goal, Settings, Solver, Status};
 
 /// The goal a configuration reaches, of the kind the chain's model takes.
 fn goal_of(chain: &Chain, q: &[f64]) -> Goal {
@@ -166,12 +166,14 @@ fn iiwa14_single_attempt() {
 
 #[test]
 fn the_default_start_is_within_limits_and_beats_the_zero_configuration() {
-    // On the Panda, one attempt from the zero configuration ends in a local
-    // minimum on about one goal in five; from the default start (the
-    // candidate closest to the goal, facing it) on fewer than one in ten.
+    // On the Panda, one attempt from the zero configuration without the goal
+    // path ends in a local minimum on about one goal in five; from the
+    // default start (the candidate closest to the goal, facing it) on fewer
+    // than one in ten.
     let Some(chain) = common::panda() else { return };
     let one = Settings {
         max_attempts: 1,
+        continuation: Continuation::Off,
         ..Settings::default()
     };
     let mut solver = Solver::new(chain.clone(), one);
@@ -198,6 +200,47 @@ fn the_default_start_is_within_limits_and_beats_the_zero_configuration() {
     );
     assert!(from_default * 10 >= trials * 9, "{from_default}/{trials}");
     assert!(from_default > from_zero, "{from_default} vs {from_zero}");
+}
+
+#[test]
+fn the_goal_path_takes_the_panda_round_from_its_zero_configuration() {
+    // One attempt from the zero configuration (the paper's protocol): the
+    // whole arm must swing round to goals behind it, which the direct solve
+    // often does not; following the goal path from the start's tip pose, it
+    // does. Goals whose tip must turn less than the gate about the first
+    // axis take no path, so those solve alike.
+    let Some(chain) = common::panda() else { return };
+    let mut rng = common::rng(5);
+    let trials = 200;
+    let goals: Vec<Goal> = (0..trials)
+        .map(|_| goal_of(&chain, &chain.random_config(&mut rng)))
+        .collect();
+    let solved = |continuation| {
+        let mut solver = Solver::new(
+            chain.clone(),
+            Settings {
+                max_attempts: 1,
+                continuation,
+                ..Settings::default()
+            },
+        );
+        let mut solved = 0;
+        for goal in &goals {
+            let sol = solver.solve_from(goal, &chain.neutral());
+            if sol.status == Status::Solved {
+                verify(&chain, goal, &sol.q).unwrap();
+                solved += 1;
+            }
+        }
+        solved
+    };
+    let (with, without) = (
+        solved(Continuation::RedundantArms),
+        solved(Continuation::Off),
+    );
+    eprintln!("panda from zero, one attempt: path {with}/{trials}, none {without}/{trials}");
+    assert!(with * 100 >= trials * 95, "{with}/{trials}");
+    assert!(with >= without + trials / 20, "{with} vs {without}");
 }
 
 #[test]
