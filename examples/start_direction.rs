@@ -1,7 +1,8 @@
 //! Where the paper's single attempt from the zero configuration fails:
 //! success binned by the angle about the base between each goal and the
 //! start's tip, for the table's planar-10* and Panda rows (the same 1000
-//! goals as `edmik table`), and the Panda from other fixed starts.
+//! goals as `edmik table`; the Panda with and without the goal path), and
+//! the Panda from other fixed starts.
 //!
 //! `cargo run --release --example start_direction`
 
@@ -9,13 +10,18 @@ use std::f64::consts::PI;
 use std::path::Path;
 
 use edmik::eval::{self, RowSpec};
-use edmik::{Chain, Goal, Settings, Solver, Status};
+use edmik::{Chain, Continuation, Goal, Settings, Solver, Status};
 
 /// Solved and all goals per 30° bin of the angle about the base z axis
 /// between the goal's position and the tip of `start`.
-fn by_direction(spec: &RowSpec, start: &dyn Fn(&Chain) -> Vec<f64>) -> [(usize, usize); 6] {
+fn by_direction(
+    spec: &RowSpec,
+    continuation: Continuation,
+    start: &dyn Fn(&Chain) -> Vec<f64>,
+) -> [(usize, usize); 6] {
     let settings = Settings {
         max_attempts: 1,
+        continuation,
         ..Settings::default()
     };
     let mut solver = Solver::new(spec.chain.clone(), settings.clone());
@@ -55,14 +61,18 @@ fn main() -> edmik::Result<()> {
         rows.iter()
             .find(|r| r.robot == name && r.random_limits == random_limits)
     };
+    let path = Continuation::RedundantArms;
     if let Some(spec) = row("planar-10", true) {
         print(
             "planar-10*, zero start",
-            &by_direction(spec, &|c| c.neutral()),
+            &by_direction(spec, path, &|c| c.neutral()),
         );
     }
     if let Some(spec) = row("panda", false) {
-        print("panda, zero start", &by_direction(spec, &|c| c.neutral()));
+        for (label, continuation) in [("goal path", path), ("no goal path", Continuation::Off)] {
+            let bins = by_direction(spec, continuation, &|c| c.neutral());
+            print(&format!("panda, zero start, {label}"), &bins);
+        }
         for (j, angle) in [
             (5, 0.3),
             (5, 1.0),
@@ -77,11 +87,15 @@ fn main() -> edmik::Result<()> {
                 q[j] = angle;
                 q
             };
-            let bins = by_direction(spec, &start);
-            let solved: usize = bins.iter().map(|b| b.0).sum();
+            let solved = |continuation| -> usize {
+                let bins = by_direction(spec, continuation, &start);
+                bins.iter().map(|b| b.0).sum()
+            };
             println!(
-                "panda, zero start with joint {} at {angle}: {solved}/1000",
-                j + 1
+                "panda, zero start with joint {} at {angle}: {}/1000 with the goal path, {}/1000 without",
+                j + 1,
+                solved(path),
+                solved(Continuation::Off),
             );
         }
     }

@@ -108,10 +108,10 @@ pub struct Settings {
     /// Smallest turn about the first joint's axis, from the start's tip to
     /// the goal, at which an attempt follows the path (radians; 0: wherever
     /// the start's tip is more than one stage away). A start that faces its
-    /// goal gains little from the path: from the solver's own start, which
-    /// turns the first joint to face the goal, the free-space suite's
-    /// redundant arms solved as many goals at their first attempt without
-    /// it, in half the time.
+    /// goal gains little from the path: on every start, the free-space
+    /// suite's redundant arms (from the solver's own start, which faces the
+    /// goal) solved a few more goals at the first attempt (the Panda 86.8 →
+    /// 89.7 %) in two to three times the time.
     pub continuation_gate: f64,
     /// Most stages of that path (the goal itself is the last).
     pub continuation_stages: usize,
@@ -121,7 +121,8 @@ pub struct Settings {
     /// Largest turn of the goal's orientation per stage, radians.
     pub continuation_turn: f64,
     /// Most trust-region iterations per stage before the goal moves on
-    /// (they count towards the attempt's budget).
+    /// (they count towards the attempt's budget, of which all stages
+    /// together take at most half).
     pub continuation_iterations: usize,
     /// Cost (model units) at which a stage ends and the goal moves on.
     pub continuation_tolerance: f64,
@@ -932,7 +933,7 @@ impl Solver {
         }
         loop {
             let used = total.map_or(0, |t| t.iterations);
-            tr.max_iterations = chunk.min(budget - used);
+            tr.max_iterations = chunk.min(budget.saturating_sub(used));
             let cost = Cost {
                 graph,
                 extra: &self.extra,
@@ -1070,10 +1071,13 @@ impl Solver {
         let anchors = self.settings.anchors;
         let stages = self.stages(path, chain);
         let mut stage_tr = tr.clone();
-        stage_tr.max_iterations = self.settings.continuation_iterations;
         stage_tr.cost_tolerance = self.settings.continuation_tolerance;
+        // At most half the attempt's budget; the rest is the goal's own.
+        let cap = tr.max_iterations / 2;
         let mut total: Option<Report> = None;
         for k in 1..stages {
+            let used = total.map_or(0, |t| t.iterations);
+            stage_tr.max_iterations = self.settings.continuation_iterations.min(cap - used);
             let g = path.at(k as f64 / stages as f64);
             // Fixed anchors move with the stage's goal; free ones follow
             // their known distances there.
@@ -1098,6 +1102,9 @@ impl Solver {
                 },
                 None => report,
             });
+            if total.is_some_and(|t| t.iterations >= cap) {
+                break;
+            }
         }
         if anchors == Anchors::Fixed {
             graph.place_anchors(chain, goal, &mut self.x);

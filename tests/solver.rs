@@ -241,6 +241,18 @@ fn the_goal_path_takes_the_panda_round_from_its_zero_configuration() {
     eprintln!("panda from zero, one attempt: path {with}/{trials}, none {without}/{trials}");
     assert!(with * 100 >= trials * 95, "{with}/{trials}");
     assert!(with >= without + trials / 20, "{with} vs {without}");
+    // A budget smaller than the path's stages: they take at most half of it,
+    // and the attempt stays within it.
+    let mut tight = Settings {
+        max_attempts: 1,
+        ..Settings::default()
+    };
+    tight.trust_region.max_iterations = 8;
+    let mut solver = Solver::new(chain.clone(), tight);
+    for goal in goals.iter().take(20) {
+        let sol = solver.solve_from(goal, &chain.neutral());
+        assert!(sol.iterations <= 8, "{} iterations", sol.iterations);
+    }
 }
 
 #[test]
