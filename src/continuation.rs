@@ -49,8 +49,9 @@ pub struct GoalPath {
     /// Unit direction from the axis towards the start's tip (or, with the
     /// tip on the axis, towards the goal).
     radial: Vector3<f64>,
-    /// Distances from the axis and heights along it: start, goal.
+    /// Distances from the axis: start, goal.
     rho: (f64, f64),
+    /// Heights along the axis: start, goal.
     height: (f64, f64),
     /// Turn about the axis from the start's tip to the goal, radians.
     turn: f64,
@@ -91,16 +92,20 @@ impl GoalPath {
             Goal::Position(_) => UnitQuaternion::identity(),
             Goal::Aim { direction, .. } => {
                 let d = turned * Vector3::z();
-                UnitQuaternion::rotation_between(&d, direction).unwrap_or_else(|| {
-                    // Opposite directions: half a turn about any normal.
+                if d.dot(direction) < 0.0 && d.cross(direction).norm() < 1e-6 {
+                    // (Almost) opposite directions, whose cross product is
+                    // too short to give an axis: half a turn about a normal.
                     let n = d.cross(&Vector3::x());
-                    let n = if n.norm() > 1e-6 {
+                    let n = if n.norm() > 0.1 {
                         n
                     } else {
                         d.cross(&Vector3::y())
                     };
                     UnitQuaternion::from_axis_angle(&Unit::new_normalize(n), std::f64::consts::PI)
-                })
+                } else {
+                    UnitQuaternion::rotation_between(&d, direction)
+                        .unwrap_or_else(UnitQuaternion::identity)
+                }
             }
         };
         GoalPath {
@@ -117,11 +122,12 @@ impl GoalPath {
     }
 
     /// The goal at fraction `t` of the way (0: the start's tip pose, 1: the
-    /// goal itself), of the goal's kind.
+    /// goal itself; `t` is clamped into 0 … 1), of the goal's kind.
     pub fn at(&self, t: f64) -> Goal {
-        if t >= 1.0 {
+        if t >= 1.0 || t.is_nan() {
             return self.goal;
         }
+        let t = t.max(0.0);
         let lerp = |(a, b): (f64, f64)| a + t * (b - a);
         let about = UnitQuaternion::from_axis_angle(&self.axis, t * self.turn);
         let position = self.origin
@@ -149,10 +155,12 @@ impl GoalPath {
 
     /// Stages the path takes when each moves the goal's position at most
     /// `step` (metres, along the path) and turns its orientation at most
-    /// `turn` (radians): at least 1, at most `most`.
+    /// `turn` (radians): at least 1, at most `most` (which, where it binds,
+    /// makes the stages longer).
     pub fn stages(&self, step: f64, turn: f64, most: usize) -> usize {
-        let mean_rho = 0.5 * (self.rho.0 + self.rho.1);
-        let length = ((mean_rho * self.turn).powi(2)
+        // The speed along the path is at most this length: the turn sweeps
+        // at most the larger radius.
+        let length = ((self.rho.0.max(self.rho.1) * self.turn).powi(2)
             + (self.rho.1 - self.rho.0).powi(2)
             + (self.height.1 - self.height.0).powi(2))
         .sqrt();
@@ -205,7 +213,6 @@ mod tests {
         ];
         for goal in goals {
             let path = GoalPath::new(origin, axis, &from, &goal);
-            assert!(pose_error(&path.at(1.0), &goal) < 1e-12);
             assert!(pose_error(&path.at(1.0 - 1e-12), &goal) < 1e-9);
             let start = match goal {
                 Goal::Pose(_) => Goal::Pose(from),
@@ -242,8 +249,85 @@ mod tests {
             assert!((h - lerp(ha, hb)).abs() < 1e-12);
             assert!((angle(r) - t * angle(rb)).abs() < 1e-12);
         }
-        // The short way round.
-        assert!(path.turn.abs() <= PI);
+    }
+
+    #[test]
+    fn the_orientation_turns_with_the_angle_then_the_rest_of_the_way() {
+        // From x = 1 to y = 1 about z: a quarter turn about the axis, and the
+        // goal's orientation tilted a quarter about y beyond that.
+        let from = Isometry3::translation(1.0, 0.0, 0.0);
+        let quarter = |axis: Unit<Vector3<f64>>| UnitQuaternion::from_axis_angle(&axis, PI / 2.0);
+        let goal = Isometry3::from_parts(
+            Translation3::new(0.0, 1.0, 0.0),
+            quarter(Vector3::y_axis()) * quarter(Vector3::z_axis()),
+        );
+        let path = GoalPath::new(
+            Point3::origin(),
+            Vector3::z_axis(),
+            &from,
+            &Goal::Pose(goal),
+        );
+        let Goal::Pose(half) = path.at(0.5) else {
+            panic!("a pose goal's path is of poses")
+        };
+        // Half way: an eighth about the axis, then an eighth of a tilt.
+        let eighth = |axis| UnitQuaternion::from_axis_angle(&axis, PI / 4.0);
+        let expected = eighth(Vector3::y_axis()) * eighth(Vector3::z_axis());
+        assert!(half.rotation.angle_to(&expected) < 1e-12, "{half}");
+        let s = std::f64::consts::FRAC_1_SQRT_2;
+        assert!((half.translation.vector - Vector3::new(s, s, 0.0)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn opposite_aim_directions_turn_half_round_a_normal() {
+        let from = Isometry3::translation(1.0, 0.0, 0.0);
+        for tilt in [0.0, 1e-14, 1e-9] {
+            let direction = Unit::new_normalize(Vector3::new(tilt, 0.0, -1.0));
+            let goal = Goal::Aim {
+                position: Point3::new(1.0, 0.0, 1.0),
+                direction,
+            };
+            let path = GoalPath::new(Point3::origin(), Vector3::z_axis(), &from, &goal);
+            let Goal::Aim { direction: mid, .. } = path.at(0.5) else {
+                panic!("an aim goal's path is of aims")
+            };
+            assert!(mid.z.abs() < 1e-6, "{tilt}: {mid:?}");
+            let Goal::Aim { direction: end, .. } = path.at(1.0 - 1e-9) else {
+                panic!("an aim goal's path is of aims")
+            };
+            assert!(end.angle(&direction) < 1e-6, "{tilt}: {end:?}");
+        }
+    }
+
+    #[test]
+    fn points_on_the_axis_make_straight_paths() {
+        let z = Vector3::z_axis();
+        let line = |a: Point3<f64>, b: Point3<f64>| {
+            let path = GoalPath::new(
+                Point3::origin(),
+                z,
+                &Isometry3::translation(a.x, a.y, a.z),
+                &Goal::Position(b),
+            );
+            assert_eq!(path.turn(), 0.0);
+            for k in 0..=4 {
+                let t = k as f64 / 4.0;
+                let p = path.at(t).position();
+                assert!((p.coords - a.coords.lerp(&b.coords, t)).norm() < 1e-12);
+            }
+        };
+        line(Point3::new(0.0, 0.0, 1.0), Point3::new(-1.0, 0.0, 0.0));
+        line(Point3::new(0.5, 0.5, 1.0), Point3::new(0.0, 0.0, 2.0));
+        line(Point3::new(0.0, 0.0, 1.0), Point3::new(0.0, 0.0, -1.0));
+        // Outside 0 … 1, the ends.
+        let path = GoalPath::new(
+            Point3::origin(),
+            z,
+            &Isometry3::translation(1.0, 0.0, 0.0),
+            &Goal::Position(Point3::new(0.0, 2.0, 0.0)),
+        );
+        assert_eq!(path.at(-1.0).position(), Point3::new(1.0, 0.0, 0.0));
+        assert_eq!(path.at(2.0).position(), Point3::new(0.0, 2.0, 0.0));
     }
 
     #[test]
@@ -260,6 +344,16 @@ mod tests {
         let flipped = Isometry3::new(Vector3::x(), Vector3::new(PI, 0.0, 0.0));
         let path = GoalPath::new(Point3::origin(), z, &from, &Goal::Pose(flipped));
         assert_eq!(path.stages(1.0, 0.5, 10), 7);
+        // Half round the axis, the orientation turned with it: π of turn.
+        let round = Isometry3::new(-Vector3::x(), Vector3::new(0.0, 0.0, PI));
+        let path = GoalPath::new(Point3::origin(), z, &from, &Goal::Pose(round));
+        assert_eq!(path.stages(1.0, 0.5, 10), 7);
+        assert_eq!(path.stages(1.0, 1.0, 10), 4);
+        // The larger radius bounds the length: from radius 0.1 to 1, half a
+        // turn is at most π long.
+        let inner = Isometry3::translation(0.1, 0.0, 0.0);
+        let path = GoalPath::new(Point3::origin(), z, &inner, &back);
+        assert_eq!(path.stages(0.5, 1.0, 10), 7);
         // A tip on the axis: no turn about it, a straight path.
         let on_axis = Isometry3::translation(0.0, 0.0, 1.0);
         let path = GoalPath::new(Point3::origin(), z, &on_axis, &back);

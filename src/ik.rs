@@ -100,14 +100,16 @@ pub struct Settings {
     pub flips: bool,
     /// Which chains follow a path of goals from the start's tip pose to the
     /// goal before they solve for the goal itself (see
-    /// [`continuation`](crate::continuation)), in free space. Among
-    /// obstacles the path's goals take no account of them; there the
-    /// bundled and reference scenes solved every goal either way, the Panda's
-    /// in 10–40 % more time with the path.
+    /// [`continuation`](crate::continuation)), in free space and not from a
+    /// warm start's previous answer. Among obstacles the path's goals take no
+    /// account of them; there the bundled and reference scenes solved every
+    /// goal either way, the reference Panda cube and icosahedron in 15–80 %
+    /// more time with the path.
     pub continuation: Continuation,
-    /// Smallest turn about the first joint's axis, from the start's tip to
-    /// the goal, at which an attempt follows the path (radians; 0: wherever
-    /// the start's tip is more than one stage away). A start that faces its
+    /// Turn about the first joint's axis, from the start's tip to the goal,
+    /// beyond which an attempt follows the path (radians; 0: wherever the tip
+    /// turns at all and is more than one stage away — a tip or goal on the
+    /// axis never turns). A start that faces its
     /// goal gains little from the path: on every start, the free-space
     /// suite's redundant arms (from the solver's own start, which faces the
     /// goal) solved a few more goals at the first attempt (the Panda 86.8 →
@@ -231,7 +233,8 @@ pub enum Continuation {
     /// None: every attempt solves for the goal straight away.
     Off,
     /// Revolute arms with more joints than the goal constrains (the Panda and
-    /// the KUKA iiwa 14 for pose goals).
+    /// the KUKA iiwa 14 with pose goals, any arm of four or more joints with
+    /// a position goal).
     #[default]
     RedundantArms,
     /// Every chain with more joints than the goal constrains, the built-in
@@ -787,7 +790,9 @@ impl Solver {
             // obstacles.
             let with_obstacles =
                 attempts % 2 == 0 && !model.spheres.is_empty() && redundant(chain, goal);
-            let (a, report) = self.attempt(&model, goal, with_obstacles);
+            // A warm start's previous answer is near the goal: no path.
+            let path = !(warm && attempts == 1);
+            let (a, report) = self.attempt(&model, goal, with_obstacles, path);
             iterations += report.iterations;
             inner += report.inner_iterations;
             // With polish, keep trying until an answer is also precise, or
@@ -890,8 +895,15 @@ impl Solver {
     /// One attempt from `self.q`: the Riemannian solve, recovery, polish and
     /// verification, the answer left in `self.q`. With polish on, the solve
     /// runs in chunks of `polish_probe` iterations and hands over as soon as
-    /// the recovered angles polish to a precise, verified answer.
-    fn attempt(&mut self, model: &Model, goal: &Goal, obstacles: bool) -> (Attempt, Report) {
+    /// the recovered angles polish to a precise, verified answer. `path`:
+    /// whether the solve may follow a goal path first.
+    fn attempt(
+        &mut self,
+        model: &Model,
+        goal: &Goal,
+        obstacles: bool,
+        path: bool,
+    ) -> (Attempt, Report) {
         let chain = &model.chain;
         let graph = model.graph(GoalKind::of(goal), obstacles);
         let len = graph.len() * graph.dim;
@@ -928,7 +940,7 @@ impl Solver {
         let mut total: Option<Report> = None;
         // Iterations and cost where the current stall window began.
         let mut mark = (0, f64::INFINITY);
-        if let Some(path) = self.goal_path(model, goal) {
+        if let Some(path) = path.then(|| self.goal_path(model, goal)).flatten() {
             total = Some(self.follow(graph, chain, goal, &path, &tr));
         }
         loop {
@@ -1022,10 +1034,10 @@ impl Solver {
         }
     }
 
-    /// The goal path an attempt from `self.q` follows first, if any: in free
-    /// space where the settings ask for one, the start's tip must turn about the first
-    /// joint's axis by more than the gate, and it is more than one stage away
-    /// from `goal`.
+    /// The goal path an attempt from `self.q` follows first, if any: in
+    /// free space where the settings ask for one, the start's tip must turn
+    /// about the first joint's axis by more than the gate, and it is more
+    /// than one stage away from `goal`.
     fn goal_path(&mut self, model: &Model, goal: &Goal) -> Option<GoalPath> {
         let chain = &model.chain;
         let on = match self.settings.continuation {
@@ -1044,11 +1056,12 @@ impl Solver {
             &chain.tip_pose(&self.frames),
             goal,
         );
-        (path.turn().abs() > self.settings.continuation_gate && self.stages(&path, chain) > 1)
+        (path.turn().abs() > self.settings.continuation_gate && self.path_stages(&path, chain) > 1)
             .then_some(path)
     }
 
-    fn stages(&self, path: &GoalPath, chain: &Chain) -> usize {
+    /// Stages of `path` under the settings' step and turn.
+    fn path_stages(&self, path: &GoalPath, chain: &Chain) -> usize {
         let s = &self.settings;
         path.stages(
             s.continuation_step * chain.reach(),
@@ -1069,7 +1082,7 @@ impl Solver {
         tr: &TrustRegionSettings,
     ) -> Report {
         let anchors = self.settings.anchors;
-        let stages = self.stages(path, chain);
+        let stages = self.path_stages(path, chain);
         let mut stage_tr = tr.clone();
         stage_tr.cost_tolerance = self.settings.continuation_tolerance;
         // At most half the attempt's budget; the rest is the goal's own.

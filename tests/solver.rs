@@ -241,17 +241,28 @@ fn the_goal_path_takes_the_panda_round_from_its_zero_configuration() {
     eprintln!("panda from zero, one attempt: path {with}/{trials}, none {without}/{trials}");
     assert!(with * 100 >= trials * 95, "{with}/{trials}");
     assert!(with >= without + trials / 20, "{with} vs {without}");
-    // A budget smaller than the path's stages: they take at most half of it,
-    // and the attempt stays within it.
-    let mut tight = Settings {
-        max_attempts: 1,
-        ..Settings::default()
-    };
-    tight.trust_region.max_iterations = 8;
-    let mut solver = Solver::new(chain.clone(), tight);
-    for goal in goals.iter().take(20) {
-        let sol = solver.solve_from(goal, &chain.neutral());
-        assert!(sol.iterations <= 8, "{} iterations", sol.iterations);
+}
+
+#[test]
+fn an_iteration_budget_below_the_goal_path_is_kept() {
+    // The path's stages take at most half the budget (a budget below them
+    // once underflowed), and the attempt stays within it (random goals, most
+    // of them far enough round the first axis from the zero configuration's
+    // tip to take a path).
+    let Some(chain) = common::panda() else { return };
+    let mut rng = common::rng(5);
+    for budget in [0, 1, 3, 8, 40] {
+        let mut tight = Settings {
+            max_attempts: 1,
+            ..Settings::default()
+        };
+        tight.trust_region.max_iterations = budget;
+        let mut solver = Solver::new(chain.clone(), tight);
+        for _ in 0..10 {
+            let goal = goal_of(&chain, &chain.random_config(&mut rng));
+            let sol = solver.solve_from(&goal, &chain.neutral());
+            assert!(sol.iterations <= budget, "{} of {budget}", sol.iterations);
+        }
     }
 }
 
