@@ -103,17 +103,16 @@ pub struct Settings {
     /// [`continuation`](crate::continuation)), in free space and not from a
     /// warm start's previous answer. Among obstacles the path's goals take no
     /// account of them; there the bundled and reference scenes solved every
-    /// goal either way, the reference Panda cube and icosahedron in 15–80 %
-    /// more time with the path.
+    /// goal either way, the Panda's more slowly with the path.
     pub continuation: Continuation,
     /// Turn about the first joint's axis, from the start's tip to the goal,
     /// beyond which an attempt follows the path (radians; 0: wherever the tip
     /// turns at all and is more than one stage away — a tip or goal on the
-    /// axis never turns). A start that faces its
-    /// goal gains little from the path: on every start, the free-space
-    /// suite's redundant arms (from the solver's own start, which faces the
-    /// goal) solved a few more goals at the first attempt (the Panda 86.8 →
-    /// 89.7 %) in two to three times the time.
+    /// axis never turns). A start that faces its goal gains little from the
+    /// path: with a gate of 0, the free-space suite's redundant arms (from
+    /// the solver's own start, which faces the goal) solve a few more goals
+    /// at the first attempt (the Panda 86.8 → 89.8 %) in 1.5–2.7 times the
+    /// time.
     pub continuation_gate: f64,
     /// Most stages of that path (the goal itself is the last).
     pub continuation_stages: usize,
@@ -910,14 +909,9 @@ impl Solver {
         self.x.resize(len, 0.0);
         self.target.resize(len, 0.0);
         graph.points_at(chain, &self.q, &mut self.frames, &mut self.x);
-        graph.place_anchors(chain, goal, &mut self.target);
         // Both variants start with the anchors at their known places.
-        graph.place_anchors(chain, goal, &mut self.x);
+        self.anchor_at(graph, chain, goal, true);
         let anchors = self.settings.anchors;
-        self.extra.clear();
-        if anchors == Anchors::Free {
-            graph.anchor_edges(&self.target, &mut self.extra);
-        }
         self.q_start.clone_from(&self.q);
         let mut tr = self.settings.trust_region.clone();
         let polish = self.settings.polish;
@@ -940,8 +934,8 @@ impl Solver {
         let mut total: Option<Report> = None;
         // Iterations and cost where the current stall window began.
         let mut mark = (0, f64::INFINITY);
-        if let Some(path) = path.then(|| self.goal_path(model, goal)).flatten() {
-            total = Some(self.follow(graph, chain, goal, &path, &tr));
+        if let Some((path, stages)) = path.then(|| self.goal_path(model, goal)).flatten() {
+            total = Some(self.follow(graph, chain, goal, &path, stages, &tr));
         }
         loop {
             let used = total.map_or(0, |t| t.iterations);
@@ -952,14 +946,7 @@ impl Solver {
             };
             let report = riemannian::solve(&cost, anchors, &mut self.x, &mut self.ws, &tr);
             tr.initial_radius = report.radius;
-            let sum = match total {
-                Some(t) => Report {
-                    iterations: t.iterations + report.iterations,
-                    inner_iterations: t.inner_iterations + report.inner_iterations,
-                    ..report
-                },
-                None => report,
-            };
+            let sum = total.map_or(report, |t| t.then(report));
             total = Some(sum);
             // A window of iterations that hardly lowers the cost is a local
             // minimum: give the budget to the next start instead.
@@ -1034,11 +1021,11 @@ impl Solver {
         }
     }
 
-    /// The goal path an attempt from `self.q` follows first, if any: in
-    /// free space where the settings ask for one, the start's tip must turn
-    /// about the first joint's axis by more than the gate, and it is more
-    /// than one stage away from `goal`.
-    fn goal_path(&mut self, model: &Model, goal: &Goal) -> Option<GoalPath> {
+    /// The goal path an attempt from `self.q` follows first, and its
+    /// stages, if any: in free space where the settings ask for one, the
+    /// start's tip must turn about the first joint's axis by more than the
+    /// gate, and it is more than one stage away from `goal`.
+    fn goal_path(&mut self, model: &Model, goal: &Goal) -> Option<(GoalPath, usize)> {
         let chain = &model.chain;
         let on = match self.settings.continuation {
             Continuation::Off => false,
@@ -1056,33 +1043,43 @@ impl Solver {
             &chain.tip_pose(&self.frames),
             goal,
         );
-        (path.turn().abs() > self.settings.continuation_gate && self.path_stages(&path, chain) > 1)
-            .then_some(path)
-    }
-
-    /// Stages of `path` under the settings' step and turn.
-    fn path_stages(&self, path: &GoalPath, chain: &Chain) -> usize {
         let s = &self.settings;
-        path.stages(
+        let stages = path.stages(
             s.continuation_step * chain.reach(),
             s.continuation_turn,
             s.continuation_stages,
-        )
+        );
+        (path.turn().abs() > s.continuation_gate && stages > 1).then_some((path, stages))
     }
 
-    /// Solves for the goals along `path` but the last, each from the answer
-    /// to the one before, and puts the anchors back at `goal`. The
-    /// iterations spent, in a report.
+    /// Puts the anchors at `goal`: in `self.target`, in the free variant's
+    /// anchor edges, and in the point set `self.x` with fixed anchors or
+    /// where `into_x` asks.
+    fn anchor_at(&mut self, graph: &Graph, chain: &Chain, goal: &Goal, into_x: bool) {
+        let free = self.settings.anchors == Anchors::Free;
+        graph.place_anchors(chain, goal, &mut self.target);
+        if !free || into_x {
+            graph.place_anchors(chain, goal, &mut self.x);
+        }
+        self.extra.clear();
+        if free {
+            graph.anchor_edges(&self.target, &mut self.extra);
+        }
+    }
+
+    /// Solves for the goals of the first `stages - 1` of `stages` stages
+    /// along `path`, each from the answer to the one before, and puts the
+    /// anchors back at `goal`. The iterations spent, in a report.
     fn follow(
         &mut self,
         graph: &Graph,
         chain: &Chain,
         goal: &Goal,
         path: &GoalPath,
+        stages: usize,
         tr: &TrustRegionSettings,
     ) -> Report {
         let anchors = self.settings.anchors;
-        let stages = self.path_stages(path, chain);
         let mut stage_tr = tr.clone();
         stage_tr.cost_tolerance = self.settings.continuation_tolerance;
         // At most half the attempt's budget; the rest is the goal's own.
@@ -1091,41 +1088,20 @@ impl Solver {
         for k in 1..stages {
             let used = total.map_or(0, |t| t.iterations);
             stage_tr.max_iterations = self.settings.continuation_iterations.min(cap - used);
-            let g = path.at(k as f64 / stages as f64);
-            // Fixed anchors move with the stage's goal; free ones follow
-            // their known distances there.
-            if anchors == Anchors::Fixed || k == 1 {
-                graph.place_anchors(chain, &g, &mut self.x);
-            }
-            if anchors == Anchors::Free {
-                graph.place_anchors(chain, &g, &mut self.target);
-                self.extra.clear();
-                graph.anchor_edges(&self.target, &mut self.extra);
-            }
+            // Fixed anchors move with the stage's goal; free ones start there
+            // and then follow their known distances.
+            self.anchor_at(graph, chain, &path.at(k as f64 / stages as f64), k == 1);
             let cost = Cost {
                 graph,
                 extra: &self.extra,
             };
             let report = riemannian::solve(&cost, anchors, &mut self.x, &mut self.ws, &stage_tr);
-            total = Some(match total {
-                Some(t) => Report {
-                    iterations: t.iterations + report.iterations,
-                    inner_iterations: t.inner_iterations + report.inner_iterations,
-                    ..report
-                },
-                None => report,
-            });
+            total = Some(total.map_or(report, |t| t.then(report)));
             if total.is_some_and(|t| t.iterations >= cap) {
                 break;
             }
         }
-        if anchors == Anchors::Fixed {
-            graph.place_anchors(chain, goal, &mut self.x);
-        } else {
-            graph.place_anchors(chain, goal, &mut self.target);
-            self.extra.clear();
-            graph.anchor_edges(&self.target, &mut self.extra);
-        }
+        self.anchor_at(graph, chain, goal, false);
         total.expect("a path of at least two stages")
     }
 

@@ -109,6 +109,10 @@ struct PipelineArgs {
     /// goal first, where the tip must turn about the first joint's axis.
     #[arg(long, value_enum, default_value_t = ContinuationArg::RedundantArms)]
     continuation: ContinuationArg,
+    /// Turn about the first joint's axis, in radians, beyond which an
+    /// attempt follows the goal path (default π/4; 0: wherever the tip turns).
+    #[arg(long, value_parser = non_negative)]
+    continuation_gate: Option<f64>,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -144,6 +148,9 @@ impl PipelineArgs {
             ContinuationArg::RedundantArms => Continuation::RedundantArms,
             ContinuationArg::Redundant => Continuation::Redundant,
         };
+        if let Some(gate) = self.continuation_gate {
+            s.continuation_gate = gate;
+        }
         s
     }
 
@@ -256,6 +263,13 @@ fn positive(text: &str) -> Result<f64, String> {
     match text.parse::<f64>() {
         Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
         _ => Err(format!("expected a number > 0, got {text:?}")),
+    }
+}
+
+fn non_negative(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
+        _ => Err(format!("expected a number ≥ 0, got {text:?}")),
     }
 }
 

@@ -146,6 +146,18 @@ pub struct Report {
     pub radius: f64,
 }
 
+impl Report {
+    /// The report of a solve that went on as `next`: iterations of both,
+    /// the rest from `next`.
+    pub fn then(self, next: Report) -> Report {
+        Report {
+            iterations: self.iterations + next.iterations,
+            inner_iterations: self.inner_iterations + next.inner_iterations,
+            ..next
+        }
+    }
+}
+
 /// Buffers of the solver, sized for one graph.
 #[derive(Clone, Debug, Default)]
 pub struct Workspace {

@@ -160,11 +160,12 @@ fn the_paper_suite_makes_one_attempt_unless_asked_for_more() {
 }
 
 #[test]
-fn the_goal_path_can_be_switched_off() {
+fn the_goal_path_can_be_switched_off_or_gated() {
     // The project's own Panda: from the zero configuration, the goal path
-    // solves more goals (96 against 91 of 100 at this seed).
-    let row = |continuation: &str| {
-        let args = [
+    // solves more goals (96 against 91 of 100 at this seed); a gate beyond
+    // half a turn is never passed, so it solves as many as without the path.
+    let row = |extra: &[&str]| {
+        let mut args = vec![
             "table",
             "--rows",
             "panda",
@@ -172,21 +173,28 @@ fn the_goal_path_can_be_switched_off() {
             "scenes/robots",
             "--trials",
             "100",
-            "--continuation",
-            continuation,
             "--json",
         ];
+        args.extend_from_slice(extra);
         let (code, out, _) = edmik(&args);
         assert_eq!(code, 0);
         json(&out)["rows"][0].clone()
     };
-    let (on, off) = (row("redundant-arms"), row("off"));
+    let on = row(&[]);
+    let off = row(&["--continuation", "off"]);
+    let shut = row(&["--continuation-gate", "4"]);
     assert_eq!(on["robot"], "panda");
     let rate = |r: &serde_json::Value| r["success_rate"].as_f64().unwrap();
     assert!(rate(&on) > rate(&off), "{on} {off}");
-    let (code, _, err) = edmik(&["table", "--continuation", "sometimes"]);
-    assert_eq!(code, 2);
-    assert!(err.contains("sometimes"), "{err}");
+    assert_eq!(shut["mean_iterations"], off["mean_iterations"]);
+    for bad in [
+        ["--continuation", "sometimes"],
+        ["--continuation-gate", "-1"],
+    ] {
+        let (code, _, err) = edmik(&["table", bad[0], bad[1]]);
+        assert_eq!(code, 2);
+        assert!(err.contains(bad[1]), "{err}");
+    }
 }
 
 #[test]
