@@ -33,7 +33,7 @@ fn by_direction(
         }
         let q0 = start(chain);
         let tip = chain.fk(&q0).translation.vector;
-        let p = goal.position();
+        let p = goal.point();
         let turn = (p.y.atan2(p.x) - tip.y.atan2(tip.x)).rem_euclid(2.0 * PI);
         let angle = turn.min(2.0 * PI - turn);
         let bin = &mut bins[((angle / PI * 6.0) as usize).min(5)];

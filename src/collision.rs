@@ -22,7 +22,7 @@
 //! and only nalgebra types are public.
 //!
 //! ```
-//! use edmik::collision::{CollisionModel, CollisionSettings, Other, resolve_colliders};
+//! use edmik::collision::{CollisionModel, CollisionSettings, Body, resolve_colliders};
 //! use edmik::nalgebra::{Isometry3, Point3};
 //! use edmik::{Chain, Obstacle};
 //!
@@ -35,7 +35,7 @@
 //! chain.body_frames(&[0.0, 0.0, 0.0], &mut frames);
 //! let c = model.clearance(&chain, &frames).unwrap();
 //! assert!((c.distance - 0.15).abs() < 1e-12);
-//! assert_eq!(c.other, Other::Obstacle(0));
+//! assert_eq!(c.other, Body::Obstacle(0));
 //! ```
 
 use std::cell::RefCell;
@@ -54,7 +54,7 @@ use parry3d_f64::shape::{
 };
 
 use crate::robot::{Chain, Collider, Shape};
-use crate::scene::Obstacle;
+use crate::obstacle::Obstacle;
 
 /// Settings of the collision model.
 #[derive(Clone, Debug, PartialEq)]
@@ -82,7 +82,7 @@ pub struct Contact {
     /// Index of the link in `chain.links`.
     pub link: usize,
     /// What the link is near.
-    pub other: Other,
+    pub other: Body,
     /// Signed distance (negative: penetration depth).
     pub distance: f64,
     /// Witness point on the link, in the base frame.
@@ -94,7 +94,7 @@ pub struct Contact {
 
 /// The other side of a [`Contact`] or [`Clearance`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Other {
+pub enum Body {
     /// Obstacle `i` of the scene.
     Obstacle(usize),
     /// Link `i` of the chain (self-collision).
@@ -109,7 +109,7 @@ pub struct Clearance {
     /// Index of the link in `chain.links`.
     pub link: usize,
     /// What it is nearest to.
-    pub other: Other,
+    pub other: Body,
 }
 
 // ---------------------------------------------------------------------------
@@ -482,7 +482,7 @@ impl CollisionModel {
         debug_assert_eq!(frames.len(), chain.dof() + 1, "one frame per body");
         let mut best: Option<Clearance> = None;
         let mut cutoff = Real::INFINITY;
-        let mut consider = |hit: Option<Hit>, link: usize, other: Other, cutoff: &mut Real| {
+        let mut consider = |hit: Option<Hit>, link: usize, other: Body, cutoff: &mut Real| {
             if let Some(h) = hit
                 && best.is_none_or(|b| h.dist < b.distance)
             {
@@ -500,7 +500,7 @@ impl CollisionModel {
                 consider(
                     signed::<false>(&lp.part.geom, &p1, &obstacle.geom, p2, cutoff),
                     lp.link,
-                    Other::Obstacle(k),
+                    Body::Obstacle(k),
                     &mut cutoff,
                 );
             }
@@ -511,7 +511,7 @@ impl CollisionModel {
             consider(
                 signed::<false>(&a.part.geom, &p1, &b.part.geom, &p2, cutoff),
                 a.link,
-                Other::Link(b.link),
+                Body::Link(b.link),
                 &mut cutoff,
             );
         }
@@ -521,7 +521,7 @@ impl CollisionModel {
     /// Every pair closer than `influence`, with witness points and normals,
     /// appended to `out` (cleared first). Self-collision pairs are reported
     /// from the side of the link that comes first in `chain.links`, with the
-    /// other link as [`Other::Link`].
+    /// other link as [`Body::Link`].
     ///
     /// The linearised clearance of a pair is `distance + normalᵀ·δpoint`
     /// for a small displacement `δpoint` of the link's witness point.
@@ -534,7 +534,7 @@ impl CollisionModel {
     ) {
         debug_assert_eq!(frames.len(), chain.dof() + 1, "one frame per body");
         out.clear();
-        let mut push = |hit: Option<Hit>, link: usize, other: Other| {
+        let mut push = |hit: Option<Hit>, link: usize, other: Body| {
             if let Some(h) = hit.filter(|h| h.dist < influence) {
                 out.push(Contact {
                     link,
@@ -551,7 +551,7 @@ impl CollisionModel {
                 push(
                     signed::<true>(&lp.part.geom, &p1, &obstacle.geom, p2, influence),
                     lp.link,
-                    Other::Obstacle(k),
+                    Body::Obstacle(k),
                 );
             }
         }
@@ -561,7 +561,7 @@ impl CollisionModel {
             push(
                 signed::<true>(&a.part.geom, &p1, &b.part.geom, &p2, influence),
                 a.link,
-                Other::Link(b.link),
+                Body::Link(b.link),
             );
         }
     }

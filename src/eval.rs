@@ -4,14 +4,14 @@
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use nalgebra::{Unit, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
-use crate::ik::{Settings, Solver, Status};
-use crate::robot::{Chain, ChainKind};
-use crate::scene::Goal;
+use crate::goal::Goal;
+use crate::robot::Chain;
+use crate::scene::Scene;
+use crate::solver::{Config, Options, Solution, Solver, Status};
 
 /// Mean, median and 95th percentile of a set of durations, in milliseconds.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
@@ -38,20 +38,6 @@ impl Timing {
             median_ms: rank(0.5),
             p95_ms: rank(0.95),
         }
-    }
-}
-
-/// The tip goal of configuration `q`, of the kind the chain's point model
-/// takes: a pose for arms and planar chains, position and last-link direction
-/// for spherical chains.
-pub fn goal_of(chain: &Chain, q: &[f64]) -> Goal {
-    let tip = chain.fk(q);
-    match chain.kind {
-        ChainKind::Spherical => Goal::Aim {
-            position: tip.translation.vector.into(),
-            direction: Unit::new_normalize(tip.rotation * Vector3::z()),
-        },
-        _ => Goal::Pose(tip),
     }
 }
 
@@ -168,31 +154,59 @@ pub fn for_each_trial(
             chain.set_symmetric_limits(&w);
         }
         let q = chain.random_config(&mut rng);
-        let goal = goal_of(&chain, &q);
+        let goal = Goal::reached_in_full(&chain, &q);
         f(&chain, spec.random_limits, &goal);
     }
 }
 
 /// Runs one row of the table: `trials` goals from forward kinematics of random
-/// configurations within limits, each solved from `start` with `settings`
-/// (the paper's protocol: [`Start::Zero`], `max_attempts = 1`). Only the
+/// configurations within limits, each solved from `start` by a solver built
+/// with `config` and solving with `options` (the paper's protocol:
+/// [`Start::Zero`], `max_attempts = 1`). Only the
 /// solve is timed (the graph of a row with random limits is rebuilt for every
 /// trial, and the start chosen, before its clock starts).
-pub fn run_row(spec: &RowSpec, trials: usize, seed: u64, settings: &Settings, start: Start) -> Row {
-    let mut solver = Solver::new(spec.chain.clone(), settings.clone());
+pub fn run_row(
+    spec: &RowSpec,
+    trials: usize,
+    seed: u64,
+    (config, options): (&Config, &Options),
+    start: Start,
+) -> crate::Result<Row> {
+    let build = |chain: &Chain| -> crate::Result<Solver> {
+        let mut solver = Solver::new(chain.clone(), config.clone())?;
+        solver.set_options(options.clone())?;
+        Ok(solver)
+    };
+    let mut solver = build(&spec.chain)?;
+    let mut failed = None;
     let mut times = Vec::with_capacity(trials);
     let (mut solved, mut iterations, mut attempts, mut first) = (0, 0, 0, 0);
     let (mut max_pe, mut max_oe) = (0.0f64, 0.0f64);
     for_each_trial(spec, trials, seed, |chain, new_limits, goal| {
+        if failed.is_some() {
+            return;
+        }
         if new_limits {
-            solver = Solver::new(chain.clone(), settings.clone());
+            match build(chain) {
+                Ok(s) => solver = s,
+                Err(e) => {
+                    failed = Some(e);
+                    return;
+                }
+            }
         }
         solver.prepare(goal);
         let q0 = match start {
             Start::Zero => chain.neutral(),
             Start::Default => solver.start_for(goal),
         };
-        let sol = solver.solve_from(goal, &q0);
+        let sol = match solver.solve_from(goal, &q0) {
+            Ok(sol) => sol,
+            Err(e) => {
+                failed = Some(e);
+                return;
+            }
+        };
         times.push(sol.time);
         iterations += sol.iterations;
         attempts += sol.attempts;
@@ -203,8 +217,11 @@ pub fn run_row(spec: &RowSpec, trials: usize, seed: u64, settings: &Settings, st
             max_oe = max_oe.max(sol.orientation_error);
         }
     });
+    if let Some(e) = failed {
+        return Err(e);
+    }
     let t = Timing::of(&times);
-    Row {
+    Ok(Row {
         robot: spec.robot.clone(),
         limits: spec.random_limits || spec.extra,
         trials,
@@ -221,7 +238,7 @@ pub fn run_row(spec: &RowSpec, trials: usize, seed: u64, settings: &Settings, st
         start,
         max_position_error: max_pe,
         max_orientation_error: max_oe,
-    }
+    })
 }
 
 /// The free-space suite: the real URDFs of `robots_dir` (UR10, UR5, UR3,
@@ -390,7 +407,7 @@ pub struct SceneRun {
 /// What a caller (the command line) sets in place of a scene's options.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Overrides {
-    /// Most attempts per goal, instead of the scene's `restarts`.
+    /// Most attempts per goal, instead of the scene's `attempts`.
     pub max_attempts: Option<usize>,
     /// Wall-clock budget per goal, instead of the scene's `time_budget_ms`
     /// (`Some(None)`: no budget, attempts only, which keeps answers
@@ -398,21 +415,22 @@ pub struct Overrides {
     pub time_budget: Option<Option<Duration>>,
 }
 
-/// The solver settings a scene asks for, on top of `base`, then `overrides`.
-pub fn scene_settings(
-    scene: &crate::scene::Scene,
-    base: &Settings,
+/// The config and options a scene asks for, on top of `base`, then
+/// `overrides`.
+pub fn scene_pipeline(
+    scene: &Scene,
+    (config, options): (&Config, &Options),
     overrides: &Overrides,
-) -> Settings {
-    let mut s = base.clone();
-    s.margin = scene.options.margin;
-    s.max_attempts = overrides.max_attempts.unwrap_or(scene.options.restarts);
-    s.time_budget = overrides
-        .time_budget
-        .unwrap_or(Some(scene.options.time_budget()));
-    s.seed = scene.options.seed;
-    s.collision.self_collision = scene.options.self_collision;
-    s
+) -> (Config, Options) {
+    let config = scene.options.config(config.clone());
+    let mut options = scene.options.options(options.clone());
+    if let Some(n) = overrides.max_attempts {
+        options.max_attempts = n;
+    }
+    if let Some(budget) = overrides.time_budget {
+        options.time_budget = budget;
+    }
+    (config, options)
 }
 
 /// Goals from forward kinematics of random configurations within limits that
@@ -422,7 +440,7 @@ pub fn scene_settings(
 pub fn random_goals(solver: &mut Solver, count: usize, seed: u64, max_draws: usize) -> Vec<Goal> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let chain = solver.chain().clone();
-    let margin = solver.settings.margin;
+    let margin = solver.config().margin;
     let mut q = vec![0.0; chain.dof()];
     let mut goals = Vec::with_capacity(count);
     for _ in 0..max_draws {
@@ -431,7 +449,7 @@ pub fn random_goals(solver: &mut Solver, count: usize, seed: u64, max_draws: usi
         }
         chain.random_config_into(&mut rng, &mut q);
         if solver.clearance(&q).is_none_or(|c| c.distance >= margin) {
-            goals.push(goal_of(&chain, &q));
+            goals.push(Goal::reached_in_full(&chain, &q));
         }
     }
     goals
@@ -444,11 +462,11 @@ pub fn goal_seed(seed: u64, i: usize) -> u64 {
 
 /// Solves `goals` with `solver` (goal `i` with seed [`goal_seed`]), on
 /// `threads` threads; the answers do not depend on the thread count.
-pub fn solve_all(solver: &Solver, goals: &[Goal], threads: usize) -> Vec<crate::ik::Solution> {
+pub fn solve_all(solver: &Solver, goals: &[Goal], threads: usize) -> Vec<Solution> {
     use rayon::prelude::*;
-    let base = solver.settings.seed;
+    let base = solver.options().seed;
     let work = |s: &mut Solver, (i, g): (usize, &Goal)| {
-        s.settings.seed = goal_seed(base, i);
+        s.set_seed(goal_seed(base, i));
         s.prepare(g);
         s.solve(g)
     };
@@ -473,7 +491,7 @@ pub fn solve_all(solver: &Solver, goals: &[Goal], threads: usize) -> Vec<crate::
     }
 }
 
-fn stage(sols: &[crate::ik::Solution]) -> StageResult {
+fn stage(sols: &[Solution]) -> StageResult {
     let n = sols.len().max(1) as f64;
     let times: Vec<Duration> = sols.iter().map(|s| s.time).collect();
     let t = Timing::of(&times);
@@ -493,15 +511,20 @@ fn stage(sols: &[crate::ik::Solution]) -> StageResult {
 /// Runs a scene: its explicit goals, or else its random goals; with
 /// `ablation`, also the pipeline without restarts and without polish.
 pub fn run_scene(
-    scene: &crate::scene::Scene,
-    base: &Settings,
+    scene: &Scene,
+    base: (&Config, &Options),
     overrides: &Overrides,
     threads: usize,
     ablation: bool,
 ) -> Result<SceneRun, String> {
-    let settings = scene_settings(scene, base, overrides);
-    let mut solver =
-        Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, settings.clone());
+    let (config, options) = scene_pipeline(scene, base, overrides);
+    let build = |config: &Config, options: &Options| -> Result<Solver, String> {
+        let mut solver = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, config.clone())
+            .map_err(|e| e.to_string())?;
+        solver.set_options(options.clone()).map_err(|e| e.to_string())?;
+        Ok(solver)
+    };
+    let mut solver = build(&config, &options)?;
     let mut warnings = solver.warnings().to_vec();
     let goals = if !scene.goals.is_empty() {
         scene.goals.clone()
@@ -537,21 +560,29 @@ pub fn run_scene(
     for s in &sols {
         *statuses.entry(s.status.as_str().to_string()).or_insert(0) += 1;
     }
-    let solved: Vec<&crate::ik::Solution> =
+    let solved: Vec<&Solution> =
         sols.iter().filter(|s| s.status == Status::Solved).collect();
-    let ablation = ablation.then(|| {
-        let mut one = settings.clone();
-        one.max_attempts = 1;
-        let with_polish =
-            Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, one.clone());
-        one.polish = false;
-        let edm = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, one);
-        Ablation {
+    let ablation = if ablation {
+        let one = Options {
+            max_attempts: 1,
+            ..options.clone()
+        };
+        let with_polish = build(&config, &one)?;
+        let edm = build(
+            &Config {
+                polish: false,
+                ..config.clone()
+            },
+            &one,
+        )?;
+        Some(Ablation {
             edm_only: stage(&solve_all(&edm, &goals, threads)),
             edm_polish: stage(&solve_all(&with_polish, &goals, threads)),
             default: main,
-        }
-    });
+        })
+    } else {
+        None
+    };
     Ok(SceneRun {
         scene: scene.name.clone(),
         robot: scene.chain.name.clone(),
@@ -576,4 +607,87 @@ pub fn run_scene(
         ablation,
         warnings,
     })
+}
+
+/// What `edmik table --json` prints.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TableReport {
+    /// One row per robot and limit setting.
+    pub rows: Vec<Row>,
+    /// Rows skipped and why (a URDF not found).
+    pub notes: Vec<String>,
+}
+
+/// What `edmik batch --json` prints.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct BatchReport {
+    /// One summary per scene run.
+    pub scenes: Vec<SceneRun>,
+    /// Scenes (or files) that could not run, and why.
+    pub errors: Vec<SceneError>,
+}
+
+/// A scene or file that could not run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SceneError {
+    /// The scene's name, or the file's path.
+    pub scene: String,
+    /// What went wrong (the file and field are named).
+    pub error: String,
+}
+
+/// One joint's angle, by name.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct JointAngle {
+    /// The joint's name in the URDF.
+    pub name: String,
+    /// Its angle, radians.
+    pub angle: f64,
+}
+
+/// One goal's answer as `edmik solve --json` prints it: the [`Solution`]'s
+/// fields, the joints by name and the closest pair by name.
+#[derive(Clone, Debug, Serialize)]
+pub struct GoalAnswer {
+    /// The answer.
+    #[serde(flatten)]
+    pub solution: Solution,
+    /// The answer's angles by joint name.
+    pub joints: Vec<JointAngle>,
+    /// Between what the smallest clearance is (`link ↔ obstacle i` or
+    /// `link ↔ link`).
+    pub clearance_pair: Option<String>,
+}
+
+impl GoalAnswer {
+    /// `solution`, named with `solver`'s chain.
+    pub fn new(solver: &Solver, solution: Solution) -> GoalAnswer {
+        GoalAnswer {
+            joints: solver
+                .chain()
+                .joints
+                .iter()
+                .zip(&solution.q)
+                .map(|(j, &angle)| JointAngle {
+                    name: j.name.clone(),
+                    angle,
+                })
+                .collect(),
+            clearance_pair: solution.clearance.map(|c| solver.describe(&c)),
+            solution,
+        }
+    }
+}
+
+/// One scene's answers, as `edmik solve --json` prints them.
+#[derive(Clone, Debug, Serialize)]
+pub struct SceneAnswers {
+    /// The scene's name.
+    pub scene: String,
+    /// The robot's name.
+    pub robot: String,
+    /// Warnings from building the solver or drawing goals.
+    pub warnings: Vec<String>,
+    /// One answer per goal, in order.
+    pub goals: Vec<GoalAnswer>,
 }

@@ -12,7 +12,7 @@
 //! the body: every other point of the body is tied to the frame by known
 //! distances, and points that only bounds need (joint-limit points, points
 //! sampled along link capsules for obstacles) are affine combinations of the
-//! frame points ([`Combo`]), so they cost no variables. A body whose points do
+//! frame points ([`AffinePoint`]), so they cost no variables. A body whose points do
 //! not lie in one plane (a line in 2-D) gets a chirality term on its frame
 //! simplex, fixing its handedness so that a mirrored body cannot reach zero
 //! cost (DESIGN §2).
@@ -30,30 +30,7 @@
 use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
 
 use crate::robot::{Chain, ChainKind};
-use crate::scene::Goal;
-
-/// Which kind of goal a graph is built for; the structure of the graph depends
-/// on it, the goal's values do not.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum GoalKind {
-    /// Full pose.
-    Pose,
-    /// Position only.
-    Position,
-    /// Position and tip z direction.
-    Aim,
-}
-
-impl GoalKind {
-    /// The kind of a goal.
-    pub fn of(goal: &Goal) -> GoalKind {
-        match goal {
-            Goal::Pose(_) => GoalKind::Pose,
-            Goal::Position(_) => GoalKind::Position,
-            Goal::Aim { .. } => GoalKind::Aim,
-        }
-    }
-}
+use crate::goal::{Goal, GoalKind};
 
 /// A sphere in the distance model (base frame, metres).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -125,7 +102,7 @@ pub struct Edge {
 /// An affine combination `Σ w_i p_{idx_i}` of up to four points (weights sum
 /// to 1): a point rigid on a body, expressed through the body's frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Combo {
+pub struct AffinePoint {
     /// Number of terms used.
     pub len: u8,
     /// Point indices.
@@ -134,10 +111,10 @@ pub struct Combo {
     pub w: [f64; 4],
 }
 
-impl Combo {
+impl AffinePoint {
     /// The point itself.
-    pub fn point(i: u32) -> Combo {
-        Combo {
+    pub fn point(i: u32) -> AffinePoint {
+        AffinePoint {
             len: 1,
             idx: [i, 0, 0, 0],
             w: [1.0, 0.0, 0.0, 0.0],
@@ -154,9 +131,9 @@ impl Combo {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Bound {
     /// First point.
-    pub u: Combo,
+    pub u: AffinePoint,
     /// Second point.
-    pub v: Combo,
+    pub v: AffinePoint,
     /// Squared lower bound, model units.
     pub d2: f64,
     /// What the bound is for.
@@ -177,7 +154,7 @@ pub enum BoundKind {
 /// A signed-volume term: `det[p1 − p0, p2 − p0, p3 − p0]` (2-D: the first
 /// three) must equal `vol`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Chiral {
+pub struct SignedVolume {
     /// The simplex's points.
     pub idx: [u32; 4],
     /// Its signed volume (area in 2-D), model units.
@@ -228,7 +205,7 @@ pub struct Graph {
     /// Lower bounds.
     pub bounds: Vec<Bound>,
     /// Chirality terms.
-    pub chirals: Vec<Chiral>,
+    pub volumes: Vec<SignedVolume>,
     /// For each body, its points and their positions in the body frame.
     pub bodies: Vec<Vec<(u32, Vector3<f64>)>>,
     /// Obstacle spheres in the model (metres), in anchor order.
@@ -591,7 +568,7 @@ impl Graph {
             Goal::Pose(p) => p * chain.tip.inverse(),
             _ => Isometry3::identity(),
         };
-        let pos = goal.position().coords * inv;
+        let pos = goal.point().coords * inv;
         let dir = match goal {
             Goal::Aim { direction, .. } => direction.into_inner(),
             _ => Vector3::z(),
@@ -810,7 +787,7 @@ fn finish(
     let tol = FRAME_TOL;
     let mut edges = Vec::new();
     let mut seen = std::collections::HashSet::new();
-    let mut chirals = Vec::new();
+    let mut volumes = Vec::new();
     let mut frames: Vec<Vec<(u32, Vector3<f64>)>> = Vec::new();
     for body in 0..b.bodies.len() {
         let locals: Vec<Vector3<f64>> = b.bodies[body].iter().map(|m| m.1).collect();
@@ -896,24 +873,24 @@ fn finish(
             for (k, f) in frame.iter().enumerate() {
                 idx[k] = f.0;
             }
-            chirals.push(Chiral { idx, vol });
+            volumes.push(SignedVolume { idx, vol });
         }
         frames.push(frame);
     }
-    let combo = |r: Ref| -> Combo {
+    let combo = |r: Ref| -> AffinePoint {
         match r {
-            Ref::Real(i) => Combo::point(i),
+            Ref::Real(i) => AffinePoint::point(i),
             Ref::Virtual(body, local) => {
                 let frame = &frames[body];
                 if let Some(&(i, _)) = b.bodies[body]
                     .iter()
                     .find(|(_, l)| (l - local).norm() < SAME)
                 {
-                    return Combo::point(i);
+                    return AffinePoint::point(i);
                 }
                 let locals: Vec<Vector3<f64>> = frame.iter().map(|f| f.1).collect();
                 let w = weights(&local, &locals, dim);
-                let mut c = Combo {
+                let mut c = AffinePoint {
                     len: frame.len() as u8,
                     idx: [0; 4],
                     w,
@@ -946,7 +923,7 @@ fn finish(
         points: b.points,
         edges,
         bounds,
-        chirals,
+        volumes,
         bodies: b.bodies,
         spheres,
     }

@@ -1,22 +1,94 @@
-#![doc = include_str!("../README.md")]
+//! Collision-free inverse kinematics as low-rank Euclidean distance matrix
+//! completion.
+//!
+//! A robot's kinematics is written as distances between points fixed to its
+//! links; a goal pose, joint limits and obstacles become known distances and
+//! lower bounds; a Riemannian trust-region solver completes the distance
+//! matrix; joint angles are read off the points, polished by a small QP and
+//! verified by forward kinematics and exact collision distances.
+//!
+//! # Start here
+//!
+//! ```
+//! use edmik::{Chain, Config, Goal, Obstacle, Solver, Status};
+//! let chain = Chain::planar(4); // or Chain::from_urdf_file(path, base, tip)?
+//! let goal = Goal::Pose(chain.fk(&[0.4, -0.3, 0.8, 0.2]));
+//! let obstacles = [Obstacle::Sphere { center: [1.5, 1.5, 0.0].into(), radius: 0.2 }];
+//! let mut solver = Solver::with_obstacles(chain, &obstacles, Config::default())?;
+//! let solution = solver.solve(&goal);
+//! assert_eq!(solution.status, Status::Solved);
+//! # Ok::<(), edmik::Error>(())
+//! ```
+//!
+//! Build a [`Solver`] once per robot and obstacle set (its [`Config`] is fixed
+//! then), and solve many goals with it; [`Options`] (attempts, time budget,
+//! tolerances, seed) may change between solves. A [`Solution`] carries a
+//! [`Status`]: numerical outcomes are statuses, bad input is an [`Error`]. A
+//! [`Scene`] file bundles a robot, obstacles, goals and options, and
+//! [`Solver::from_scene`] builds its solver.
+//!
+//! # The problem
+//!
+//! With the robot, goal and obstacles as points `P ∈ R^{N×K}` (K = 2 or 3),
+//! known squared distances `d̃` on an edge set Ω and squared lower bounds `l`
+//! on an edge set Ψ, the solver minimises
+//!
+//! ```text
+//! ½ Σ_Ω (‖p_u − p_v‖² − d̃_uv)² + ½ Σ_Ψ max(l_uv − ‖p_u − p_v‖², 0)²
+//! ```
+//!
+//! plus signed-volume terms that fix each body's handedness, by a Riemannian
+//! trust region (on `R^{N×K}/O(K)` with free anchors; on a flat manifold with
+//! the anchors fixed, the default). Recovery reads the joint angles off the
+//! points; polish makes them exact within limits and clearance; forward
+//! kinematics and parry verify every answer.
+//!
+//! # Layout
+//!
+//! The data flows one way: [`robot`], [`goal`], [`obstacle`] and [`error`]
+//! are the vocabulary; the pipeline stands on them (`graph` → `riemannian` →
+//! `recover` → `polish` → `collision`, with `goal_path`), driven by
+//! [`solver`]; [`scene`] files and [`eval`] (the batch and table runs behind
+//! the command line) are an outer ring that uses the library as a user does.
+//! `docs/method.md` explains the method and each design choice.
+
 #![warn(missing_docs)]
 
-pub mod collision;
-pub mod continuation;
 pub mod error;
-pub mod eval;
-pub mod graph;
-pub mod ik;
-pub mod polish;
-pub mod recover;
-pub mod riemannian;
+pub mod goal;
+pub mod obstacle;
 pub mod robot;
+
+#[doc(hidden)]
+pub mod collision;
+#[doc(hidden)]
+pub mod goal_path;
+#[doc(hidden)]
+pub mod graph;
+#[doc(hidden)]
+pub mod polish;
+#[doc(hidden)]
+pub mod recover;
+#[doc(hidden)]
+pub mod riemannian;
+
+pub mod solver;
+
+pub mod eval;
 pub mod scene;
 
-pub use collision::{Clearance, CollisionModel, CollisionSettings};
+pub use collision::{Body, Clearance};
 pub use error::{Error, Result};
-pub use ik::{Continuation, Settings, Solution, Solver, Status};
-pub use nalgebra;
-pub use polish::{PolishSettings, Polisher};
+pub use goal::{Goal, GoalKind};
+pub use obstacle::Obstacle;
 pub use robot::{Chain, ChainKind, Collider, Joint, Limits, Link, Shape};
-pub use scene::{Goal, Obstacle, RandomGoals, Scene, SceneOptions, load_any, load_reference};
+pub use scene::Scene;
+pub use solver::{Config, Continuation, Failures, Options, Solution, Solver, Status, Tuning};
+
+pub use nalgebra;
+pub use rand;
+
+/// The README's code blocks, compiled and run as doc tests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

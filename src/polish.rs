@@ -75,7 +75,7 @@ use nalgebra::{Cholesky, DMatrix, DVector, Isometry3, Matrix6, Matrix6xX, Vector
 
 use crate::collision::{CollisionModel, Contact};
 use crate::robot::Chain;
-use crate::scene::Goal;
+use crate::goal::Goal;
 
 /// Where polish gets its contacts from: the pairs (link, something) closer
 /// than `influence`, with signed distance, witness point and normal.

@@ -13,14 +13,14 @@ use nalgebra::{Isometry3, Matrix3, Point3, UnitQuaternion, Vector3};
 
 use crate::graph::Graph;
 use crate::robot::{Chain, ChainKind, best_turn, nearest_turn};
-use crate::scene::Goal;
+use crate::goal::Goal;
 
 /// Moves the point set `x` (model units) by the rigid motion that best
 /// carries its anchors onto `target` (same layout as `x`; only anchor rows are
 /// read). Without chirality terms a mirrored point set costs the same as the
 /// true one, so a reflection is allowed then; with them, only proper motions.
 pub fn align_anchors(graph: &Graph, x: &mut [f64], target: &[f64]) {
-    let reflect = graph.chirals.is_empty();
+    let reflect = graph.volumes.is_empty();
     let k = graph.dim;
     let get = |v: &[f64], i: usize| {
         let mut p = Vector3::zeros();

@@ -190,7 +190,7 @@ pub struct Linearization {
     terms: Vec<f64>,
     /// Per chirality term its residual and the gradient of the volume with
     /// respect to the simplex's points (`dim` of the 3 used).
-    chirals: Vec<(f64, [[f64; 3]; 4])>,
+    volumes: Vec<(f64, [[f64; 3]; 4])>,
 }
 
 impl Linearization {
@@ -259,7 +259,7 @@ fn dot<const K: usize>(a: &[f64; K], b: &[f64; K]) -> f64 {
 }
 
 #[inline]
-fn combo_at<const K: usize>(x: &[f64], c: &crate::graph::Combo) -> [f64; K] {
+fn combo_at<const K: usize>(x: &[f64], c: &crate::graph::AffinePoint) -> [f64; K] {
     let (pts, _) = x.as_chunks::<K>();
     let mut p = [0.0; K];
     for (i, w) in c.terms() {
@@ -285,7 +285,7 @@ fn violation<const K: usize>(x: &[f64], b: &crate::graph::Bound) -> ([f64; K], f
 }
 
 #[inline]
-fn add_combo<const K: usize>(out: &mut [f64], c: &crate::graph::Combo, v: &[f64; K], sign: f64) {
+fn add_combo<const K: usize>(out: &mut [f64], c: &crate::graph::AffinePoint, v: &[f64; K], sign: f64) {
     let (pts, _) = out.as_chunks_mut::<K>();
     for (i, w) in c.terms() {
         let q = &mut pts[i];
@@ -422,7 +422,7 @@ impl Cost<'_> {
                 }
             }
         }
-        for ch in &self.graph.chirals {
+        for ch in &self.graph.volumes {
             let (_, grad) = det_grad::<K>(x, &ch.idx);
             for (k, row) in grad.iter().enumerate().take(K + 1) {
                 add(blocks, ch.idx[k] as usize, 1.0, row);
@@ -486,7 +486,7 @@ impl Cost<'_> {
         if let Some(lin) = lin.as_deref_mut() {
             lin.active.clear();
             lin.terms.clear();
-            lin.chirals.clear();
+            lin.volumes.clear();
         }
         let mut f = 0.0;
         for e in self.graph.edges.iter().chain(self.extra) {
@@ -527,7 +527,7 @@ impl Cost<'_> {
                 }
             }
         }
-        for ch in &self.graph.chirals {
+        for ch in &self.graph.volumes {
             let (det, grad) = det_grad::<K>(x, &ch.idx);
             let r = det - ch.vol;
             f += 0.5 * r * r;
@@ -536,7 +536,7 @@ impl Cost<'_> {
                 for (row, g) in rows.iter_mut().zip(&grad) {
                     row[..K].copy_from_slice(g);
                 }
-                lin.chirals.push((r, rows));
+                lin.volumes.push((r, rows));
             }
             if let Some(g) = g.as_deref_mut() {
                 let (gp, _) = g.as_chunks_mut::<K>();
@@ -554,8 +554,8 @@ impl Cost<'_> {
     #[allow(clippy::needless_range_loop)]
     fn hess_k<const K: usize>(&self, x: &[f64], lin: &Linearization, xi: &[f64], out: &mut [f64]) {
         debug_assert_eq!(
-            lin.chirals.len(),
-            self.graph.chirals.len(),
+            lin.volumes.len(),
+            self.graph.volumes.len(),
             "linearised for another graph"
         );
         out.fill(0.0);
@@ -605,7 +605,7 @@ impl Cost<'_> {
             add_combo(out, &b.u, &h, 1.0);
             add_combo(out, &b.v, &h, -1.0);
         }
-        for (ch, &(r, grad)) in self.graph.chirals.iter().zip(&lin.chirals) {
+        for (ch, &(r, grad)) in self.graph.volumes.iter().zip(&lin.volumes) {
             let (xi_p, _) = xi.as_chunks::<K>();
             let mut dd = 0.0;
             for (k, row) in grad.iter().enumerate().take(K + 1) {

@@ -5,7 +5,7 @@ use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
 use edmik::collision::{
-    Clearance, CollisionModel, CollisionSettings, Contact, Other, resolve_colliders,
+    Clearance, CollisionModel, CollisionSettings, Contact, Body, resolve_colliders,
 };
 use edmik::nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use edmik::{Chain, Collider, Obstacle, Shape};
@@ -103,7 +103,7 @@ proptest! {
             - rs;
         prop_assert!((got.distance - want).abs() < 1e-9, "{} vs {}", got.distance, want);
         prop_assert_eq!(got.link, 1);
-        prop_assert_eq!(got.other, Other::Obstacle(0));
+        prop_assert_eq!(got.other, Body::Obstacle(0));
     }
 
     /// A sphere collider against a turned box obstacle: the closed form of
@@ -203,7 +203,7 @@ fn planar_chain_clear_and_colliding() {
     let model = CollisionModel::new(&chain, &[near], &settings);
     let c = model.clearance(&chain, &frames).unwrap();
     assert!((c.distance - 0.15).abs() < 1e-12, "{c:?}");
-    assert_eq!((c.link, c.other), (2, Other::Obstacle(0)));
+    assert_eq!((c.link, c.other), (2, Body::Obstacle(0)));
 
     let far = Obstacle::Sphere {
         center: Point3::new(0.0, 5.0, 0.0),
@@ -216,7 +216,7 @@ fn planar_chain_clear_and_colliding() {
     let model = CollisionModel::new(&chain, &[far, hit], &settings);
     let c = model.clearance(&chain, &frames).unwrap();
     assert!((c.distance + 0.1).abs() < 1e-12, "{c:?}");
-    assert_eq!((c.link, c.other), (3, Other::Obstacle(1)));
+    assert_eq!((c.link, c.other), (3, Body::Obstacle(1)));
 
     // Turned away, it is clear.
     let frames = frames_of(&chain, &[0.0, -1.0, 0.0]);
@@ -293,7 +293,7 @@ impl RefScene {
         let mut best = Clearance {
             distance: f64::INFINITY,
             link: 0,
-            other: Other::Obstacle(0),
+            other: Body::Obstacle(0),
         };
         for &(link, a, b, rc) in &self.capsules {
             let p = self.chain.link_pose(frames, link);
@@ -303,7 +303,7 @@ impl RefScene {
                     best = Clearance {
                         distance: d,
                         link,
-                        other: Other::Obstacle(k),
+                        other: Body::Obstacle(k),
                     };
                 }
             }
@@ -312,8 +312,8 @@ impl RefScene {
     }
 
     /// The closed form for one link and one sphere.
-    fn pair(&self, frames: &[Isometry3<f64>], link: usize, other: Other) -> f64 {
-        let Other::Obstacle(k) = other else {
+    fn pair(&self, frames: &[Isometry3<f64>], link: usize, other: Body) -> f64 {
+        let Body::Obstacle(k) = other else {
             panic!("{other:?}")
         };
         let (c, rs) = self.spheres[k];
@@ -389,7 +389,7 @@ fn ur10_known_collision_is_named() {
     assert!(got.distance < -0.1, "{got:?}");
     assert!((got.distance - want.distance).abs() < 1e-9);
     assert_eq!(chain.links[got.link].name, "upper_arm_link");
-    assert_eq!(got.other, Other::Obstacle(0));
+    assert_eq!(got.other, Body::Obstacle(0));
     assert_eq!((got.link, got.other), (want.link, want.other));
     println!(
         "ur10 {q:?}: {} hits obstacle {:?} by {:.3} m",
@@ -483,7 +483,7 @@ fn contact_normals_match_finite_differences() {
                 // the normal at a curved (cylinder) surface good to about
                 // the square root of that.
                 let curved = matches!(shape.shape, Shape::Cylinder { .. })
-                    && !matches!(c.other, Other::Obstacle(0));
+                    && !matches!(c.other, Body::Obstacle(0));
                 let kind = usize::from(curved) * 2 + usize::from(c.distance < 0.0);
                 let tol = [1e-5, 1e-3, 1e-2, 1e-2][kind];
                 let err = (fd - c.normal).norm();
@@ -524,7 +524,7 @@ fn contacts_respect_influence_and_agree_with_clearance() {
     let frames = frames_of(&chain, &[0.0; 3]);
     let mut out = vec![Contact {
         link: 99,
-        other: Other::Link(99),
+        other: Body::Link(99),
         distance: 0.0,
         point: Point3::origin(),
         normal: Vector3::x(),
@@ -532,7 +532,7 @@ fn contacts_respect_influence_and_agree_with_clearance() {
     model.contacts(&chain, &frames, 0.2, &mut out);
     assert_eq!(out.len(), 1, "{out:?}");
     let c = out[0];
-    assert_eq!((c.link, c.other), (2, Other::Obstacle(0)));
+    assert_eq!((c.link, c.other), (2, Body::Obstacle(0)));
     assert!((c.distance - 0.15).abs() < 1e-12);
     assert!((c.point - Point3::new(1.5, 0.05, 0.0)).norm() < 1e-12);
     assert!((c.normal - Vector3::new(0.0, -1.0, 0.0)).norm() < 1e-12);
@@ -799,13 +799,13 @@ fn self_collision_of_a_folded_chain() {
     let model = CollisionModel::new(&chain, &[], &on);
     let c = model.clearance(&chain, &folded).unwrap();
     assert!(c.distance < -0.05, "{c:?}");
-    assert_eq!((c.link, c.other), (1, Other::Link(3)));
+    assert_eq!((c.link, c.other), (1, Body::Link(3)));
     let mut out = vec![];
     model.contacts(&chain, &folded, 0.0, &mut out);
-    assert!(out.iter().any(|o| o.link == 1 && o.other == Other::Link(3)));
+    assert!(out.iter().any(|o| o.link == 1 && o.other == Body::Link(3)));
     assert!(
         out.iter()
-            .all(|o| matches!(o.other, Other::Link(j) if j >= o.link + 2))
+            .all(|o| matches!(o.other, Body::Link(j) if j >= o.link + 2))
     );
 
     // Stretched out, adjacent links touch but are never paired.

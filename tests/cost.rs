@@ -4,7 +4,7 @@
 
 mod common;
 
-use edmik::graph::{BoundKind, Combo, Edge, GoalKind, Graph, GraphSettings, Sphere};
+use edmik::graph::{BoundKind, AffinePoint, Edge, GoalKind, Graph, GraphSettings, Sphere};
 use edmik::nalgebra::{Isometry3, Point3, Vector3};
 use edmik::riemannian::Cost;
 use edmik::{Chain, ChainKind, Goal};
@@ -92,7 +92,7 @@ fn at(x: &[f64], k: usize, i: usize) -> Vector3<f64> {
     p
 }
 
-fn combo(x: &[f64], k: usize, c: &Combo) -> Vector3<f64> {
+fn combo(x: &[f64], k: usize, c: &AffinePoint) -> Vector3<f64> {
     c.terms().map(|(i, w)| at(x, k, i) * w).sum()
 }
 
@@ -136,7 +136,7 @@ fn activity(c: &Case, x: &[f64]) -> (usize, usize, usize) {
             }
         }
     }
-    (lim, obs, c.graph.chirals.len())
+    (lim, obs, c.graph.volumes.len())
 }
 
 fn check_derivatives(c: &Case, cost: &Cost<'_>, x: &[f64], rng: &mut impl Rng) {
@@ -329,7 +329,7 @@ fn cost_is_zero_at_fk_within_limits() {
         // A mirrored body (reflect everything through a plane) keeps every
         // distance but flips the chirality terms: it must cost something when
         // there are any.
-        if !c.graph.chirals.is_empty() && c.chain.kind != ChainKind::Planar {
+        if !c.graph.volumes.is_empty() && c.chain.kind != ChainKind::Planar {
             let mut m = x.clone();
             for p in m.chunks_mut(3) {
                 p[2] = -p[2];

@@ -146,7 +146,7 @@ fn check_graph_at(chain: &Chain, graph: &Graph, q: &[f64]) -> Result<(), TestCas
             e.d2
         );
     }
-    for c in &graph.chirals {
+    for c in &graph.volumes {
         let v = det(k, &x, &c.idx);
         prop_assert!(
             (v - c.vol).abs() < 1e-9 * (1.0 + c.vol.abs()),
@@ -213,7 +213,7 @@ fn property_test_covers_the_arms() {
             && chain.dof() == 7
             && chain.joints[3].limits.is_some_and(|l| l.upper < 0.0)
         {
-            assert!(!g.chirals.is_empty(), "Panda graph without chirality terms");
+            assert!(!g.volumes.is_empty(), "Panda graph without chirality terms");
         }
         if !g.spheres.is_empty() {
             assert!(

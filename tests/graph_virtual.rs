@@ -8,7 +8,7 @@
 mod common;
 
 use edmik::Chain;
-use edmik::graph::{BoundKind, Combo, GoalKind, Graph, GraphSettings};
+use edmik::graph::{BoundKind, AffinePoint, GoalKind, Graph, GraphSettings};
 use edmik::nalgebra::{Isometry3, Point3, Vector3};
 use rand::Rng;
 
@@ -22,7 +22,7 @@ fn fk_points(chain: &Chain, graph: &Graph, q: &[f64]) -> (Vec<Isometry3<f64>>, V
 }
 
 /// The body whose points include every term of `c`.
-fn body_of(graph: &Graph, c: &Combo) -> usize {
+fn body_of(graph: &Graph, c: &AffinePoint) -> usize {
     (0..graph.bodies.len())
         .find(|&b| {
             c.terms()
@@ -32,7 +32,7 @@ fn body_of(graph: &Graph, c: &Combo) -> usize {
 }
 
 /// A combo point in its body's frame (model units) at FK points.
-fn local_of(graph: &Graph, frames: &[Isometry3<f64>], x: &[f64], c: &Combo) -> Vector3<f64> {
+fn local_of(graph: &Graph, frames: &[Isometry3<f64>], x: &[f64], c: &AffinePoint) -> Vector3<f64> {
     let body = body_of(graph, c);
     let f = frames[body];
     let w = combo(x, graph.dim, c);
@@ -59,7 +59,7 @@ fn check(chain: &Chain, settings: &GraphSettings, seed: u64) {
                     e.d2
                 );
             }
-            for c in &graph.chirals {
+            for c in &graph.volumes {
                 let v = det(k, &x, &c.idx);
                 assert!(
                     (v - c.vol).abs() < 1e-9 * (1.0 + c.vol.abs()),

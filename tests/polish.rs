@@ -1,7 +1,7 @@
 //! Polish (sequential QP with clarabel): convergence, joint limits, contacts,
 //! warm starts, closed form against QP, goal kinds.
 
-use edmik::collision::{Contact, Other};
+use edmik::collision::{Contact, Body};
 use edmik::nalgebra::{DMatrix, DVector, Isometry3, Matrix6xX, Point3, Unit, Vector3};
 use edmik::polish::{ContactSource, PolishSettings, Polisher, QpMode};
 use edmik::{Chain, Goal};
@@ -248,7 +248,7 @@ impl ContactSource for Ball {
             if distance < influence {
                 out.push(Contact {
                     link: chain.links.iter().position(|l| l.body == body).unwrap(),
-                    other: Other::Obstacle(0),
+                    other: Body::Obstacle(0),
                     distance,
                     point: p,
                     normal: v / v.norm(),

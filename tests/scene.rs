@@ -285,8 +285,8 @@ fn table_free_and_unreachable_scenes() {
     assert!(((g0.rotation * Vector3::z()) + Vector3::z()).norm() < 1e-12);
     // Top-down goals keep the flange 0.1 m clear of every object's top.
     for g in &table.goals {
-        assert!(g.position().z >= 0.15);
-        assert!((g.position() - table.chain.shoulder()).norm() < 0.7);
+        assert!(g.point().z >= 0.15);
+        assert!((g.point() - table.chain.shoulder()).norm() < 0.7);
     }
 
     let free = Scene::load(scenes_dir().join("iiwa14-free.toml")).unwrap();
@@ -304,7 +304,7 @@ fn table_free_and_unreachable_scenes() {
     let d: Vec<f64> = far
         .goals
         .iter()
-        .map(|g| (g.position() - far.chain.shoulder()).norm())
+        .map(|g| (g.point() - far.chain.shoulder()).norm())
         .collect();
     assert!(
         d[0] < reach && d[1] > reach + 0.5,
@@ -610,7 +610,7 @@ fn capsules_replace_the_link_geometry() {
             .iter()
             .all(|c| matches!(c.shape, Shape::Segment { .. }))
     );
-    // Other links keep the URDF's.
+    // Body links keep the URDF's.
     let j = s.chain.link_index("upper_arm_link").unwrap();
     assert_eq!(s.chain.links[j].colliders, plain.links[j].colliders);
     assert!(matches!(

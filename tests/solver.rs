@@ -23,7 +23,7 @@ fn goal_of(chain: &Chain, q: &[f64]) -> Goal {
 /// Independent check of an answer: FK of `q` against the goal, limits.
 fn verify(chain: &Chain, goal: &Goal, q: &[f64]) -> Result<(), String> {
     let tip = chain.fk(q);
-    let pe = (tip.translation.vector - goal.position().coords).norm();
+    let pe = (tip.translation.vector - goal.point().coords).norm();
     let oe = match goal {
         Goal::Pose(g) => {
             // Rotation angle from the rotation matrix difference.

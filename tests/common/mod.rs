@@ -113,7 +113,7 @@ pub fn at(x: &[f64], k: usize, i: usize) -> edmik::nalgebra::Vector3<f64> {
 }
 
 /// The position of an affine combination of points.
-pub fn combo(x: &[f64], k: usize, c: &edmik::graph::Combo) -> edmik::nalgebra::Vector3<f64> {
+pub fn combo(x: &[f64], k: usize, c: &edmik::graph::AffinePoint) -> edmik::nalgebra::Vector3<f64> {
     c.terms().map(|(i, w)| at(x, k, i) * w).sum()
 }
 

@@ -47,7 +47,7 @@
 //!
 //! [options]                            # all optional
 //! margin = 0.0                         # clearance margin, m
-//! restarts = 50                        # attempts per goal
+//! attempts = 50                        # per goal (older name: restarts)
 //! time_budget_ms = 50.0                # per goal
 //! seed = 0                             # of the restarts' random configurations
 //! self_collision = false
@@ -67,195 +67,11 @@ use nalgebra::{Isometry3, Point3, Quaternion, Translation3, Unit, UnitQuaternion
 use serde::Deserialize;
 
 use crate::error::{Error, Result};
+use crate::goal::Goal;
+use crate::obstacle::Obstacle;
 use crate::robot::{Chain, ChainKind, Collider, Shape};
+use crate::solver::{Config, Options, Solver};
 
-/// An obstacle in the base link's frame (metres). Spheres enter the distance
-/// model as they are; boxes and capsules are covered by spheres there and
-/// checked exactly by parry.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Obstacle {
-    /// A ball.
-    Sphere {
-        /// Centre.
-        center: Point3<f64>,
-        /// Radius.
-        radius: f64,
-    },
-    /// A box.
-    Box {
-        /// Centre.
-        center: Point3<f64>,
-        /// Half side lengths along the box's own axes.
-        half_extents: Vector3<f64>,
-        /// Orientation of the box's axes.
-        rotation: UnitQuaternion<f64>,
-    },
-    /// A capsule: the points within `radius` of the segment `a`–`b`.
-    Capsule {
-        /// First end of the segment.
-        a: Point3<f64>,
-        /// Second end of the segment.
-        b: Point3<f64>,
-        /// Radius.
-        radius: f64,
-    },
-}
-
-/// An end-effector goal for the tip link, in the base link's frame.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Goal {
-    /// Full pose: position and orientation.
-    Pose(Isometry3<f64>),
-    /// Position only; any orientation will do.
-    Position(Point3<f64>),
-    /// Position, and the direction of the tip's z axis (rotation about it is
-    /// free): the goal of `spherical-N` chains.
-    Aim {
-        /// Tip position.
-        position: Point3<f64>,
-        /// Direction of the tip's z axis.
-        direction: Unit<Vector3<f64>>,
-    },
-}
-
-impl Goal {
-    /// The goal's position.
-    pub fn position(&self) -> Point3<f64> {
-        match self {
-            Goal::Pose(p) => Point3::from(p.translation.vector),
-            Goal::Position(p) => *p,
-            Goal::Aim { position, .. } => *position,
-        }
-    }
-
-    /// Position error (m) and orientation error (rad) of a tip pose: the
-    /// full rotation angle for a pose goal, the angle between z axes for an
-    /// aim goal, 0 for a position goal.
-    pub fn errors(&self, tip: &Isometry3<f64>) -> (f64, f64) {
-        let pos = (tip.translation.vector - self.position().coords).norm();
-        let rot = match self {
-            Goal::Pose(p) => {
-                // atan2 keeps full precision near zero, where acos does not.
-                let d = tip.rotation.inverse() * p.rotation;
-                2.0 * d.imag().norm().atan2(d.w.abs())
-            }
-            Goal::Position(_) => 0.0,
-            Goal::Aim { direction, .. } => {
-                let z = tip.rotation * Vector3::z();
-                z.cross(direction).norm().atan2(z.dot(direction))
-            }
-        };
-        (pos, rot)
-    }
-}
-
-impl Obstacle {
-    /// Balls whose union contains the obstacle, for the distance model: a
-    /// sphere is itself; a box is cut into a grid of equal cells, each covered
-    /// by the ball around it; a capsule gets balls along its segment, end
-    /// points included. Radii stay at most `max_radius` where that is
-    /// practical: a box is cut into at most [`MAX_COVERING_SPHERES`] cells, and
-    /// a capsule thicker than `max_radius` gets balls of about 1.12 times its
-    /// own radius. A `max_radius` that is not a positive number means no limit
-    /// (the fewest balls). The balls overshoot the shape by less than their
-    /// radius; the exact shape is what parry checks. Deterministic.
-    ///
-    /// ```
-    /// use edmik::Obstacle;
-    /// use edmik::nalgebra::{Point3, UnitQuaternion, Vector3};
-    /// let table = Obstacle::Box {
-    ///     center: Point3::new(0.5, 0.0, -0.02),
-    ///     half_extents: Vector3::new(0.4, 0.6, 0.02),
-    ///     rotation: UnitQuaternion::identity(),
-    /// };
-    /// let balls = table.covering_spheres(0.1);
-    /// assert!(balls.iter().all(|&(_, r)| r <= 0.1));
-    /// ```
-    pub fn covering_spheres(&self, max_radius: f64) -> Vec<(Point3<f64>, f64)> {
-        let max_radius = if max_radius > 0.0 {
-            max_radius
-        } else {
-            f64::INFINITY
-        };
-        match self {
-            Obstacle::Sphere { center, radius } => vec![(*center, *radius)],
-            Obstacle::Box {
-                center,
-                half_extents,
-                rotation,
-            } => cover_box(center, half_extents, rotation, max_radius),
-            Obstacle::Capsule { a, b, radius } => cover_capsule(a, b, *radius, max_radius),
-        }
-    }
-}
-
-/// The most balls [`Obstacle::covering_spheres`] puts in one box.
-pub const MAX_COVERING_SPHERES: usize = 4096;
-
-fn cover_box(
-    center: &Point3<f64>,
-    half: &Vector3<f64>,
-    rotation: &UnitQuaternion<f64>,
-    max_radius: f64,
-) -> Vec<(Point3<f64>, f64)> {
-    // Cells per axis: split the longest cell side until the cell's half
-    // diagonal fits in `max_radius`, or the count reaches the cap.
-    let mut n = [1usize; 3];
-    let side = |n: &[usize; 3], i: usize| 2.0 * half[i] / n[i] as f64;
-    let half_diagonal =
-        |n: &[usize; 3]| 0.5 * (0..3).map(|i| side(n, i).powi(2)).sum::<f64>().sqrt();
-    while half_diagonal(&n) > max_radius {
-        let i = (0..3)
-            .max_by(|&i, &j| side(&n, i).total_cmp(&side(&n, j)))
-            .unwrap_or(0);
-        let count = n.iter().product::<usize>() / n[i] * (n[i] + 1);
-        if count > MAX_COVERING_SPHERES {
-            break;
-        }
-        n[i] += 1;
-    }
-    let r = half_diagonal(&n);
-    let mut balls = Vec::with_capacity(n.iter().product());
-    for i in 0..n[0] {
-        for j in 0..n[1] {
-            for k in 0..n[2] {
-                let local = Vector3::new(
-                    -half.x + side(&n, 0) * (i as f64 + 0.5),
-                    -half.y + side(&n, 1) * (j as f64 + 0.5),
-                    -half.z + side(&n, 2) * (k as f64 + 0.5),
-                );
-                balls.push((center + rotation * local, r));
-            }
-        }
-    }
-    balls
-}
-
-fn cover_capsule(
-    a: &Point3<f64>,
-    b: &Point3<f64>,
-    radius: f64,
-    max_radius: f64,
-) -> Vec<(Point3<f64>, f64)> {
-    let length = (b - a).norm();
-    if length == 0.0 {
-        return vec![(*a, radius)];
-    }
-    // Balls of radius R centred on the segment, spacing s, cover the capsule
-    // when R² ≥ radius² + (s/2)² (and R ≥ radius for the end caps).
-    let big = max_radius.max(radius * 1.25f64.sqrt());
-    let spacing = 2.0 * (big * big - radius * radius).sqrt();
-    let gaps = if spacing.is_finite() {
-        ((length / spacing).ceil() as usize).clamp(1, MAX_COVERING_SPHERES - 1)
-    } else {
-        1
-    };
-    let step = length / gaps as f64;
-    let r = radius.hypot(0.5 * step);
-    (0..=gaps)
-        .map(|i| (a + (b - a) * (i as f64 / gaps as f64), r))
-        .collect()
-}
 
 /// Goals for the engine to draw: the tip poses of `count` random
 /// collision-free configurations within the limits, from `seed`.
@@ -272,9 +88,10 @@ pub struct RandomGoals {
 pub struct SceneOptions {
     /// Clearance every link must keep from every obstacle, in metres (≥ 0).
     pub margin: f64,
-    /// Most attempts per goal: the first start plus restarts from random
-    /// configurations (≥ 1).
-    pub restarts: usize,
+    /// Most attempts per goal: the first start plus restarts (≥ 1; the
+    /// file's `attempts`, or its older name `restarts`). Default 50, as
+    /// [`Options::default`](crate::Options).
+    pub attempts: usize,
     /// Time budget per goal in milliseconds (> 0).
     pub time_budget_ms: f64,
     /// Seed of the restarts' random configurations.
@@ -288,7 +105,7 @@ impl Default for SceneOptions {
     fn default() -> Self {
         SceneOptions {
             margin: 0.0,
-            restarts: 50,
+            attempts: 50,
             time_budget_ms: 50.0,
             seed: 0,
             self_collision: false,
@@ -300,6 +117,45 @@ impl SceneOptions {
     /// The time budget per goal as a [`Duration`](std::time::Duration).
     pub fn time_budget(&self) -> std::time::Duration {
         std::time::Duration::from_secs_f64(self.time_budget_ms / 1000.0)
+    }
+
+    /// `config` with the scene's margin and self-collision switch.
+    pub fn config(&self, config: Config) -> Config {
+        Config {
+            margin: self.margin,
+            self_collision: self.self_collision,
+            ..config
+        }
+    }
+
+    /// The scene's attempts, time budget and seed, on top of `options`.
+    pub fn options(&self, options: Options) -> Options {
+        Options {
+            max_attempts: self.attempts,
+            time_budget: Some(self.time_budget()),
+            seed: self.seed,
+            ..options
+        }
+    }
+}
+
+impl Solver {
+    /// A solver for the scene's robot (with its capsules) among its
+    /// obstacles, with its options: margin, self-collision, attempts, time
+    /// budget and seed; everything else at its default.
+    ///
+    /// ```
+    /// let scene = edmik::Scene::load("scenes/panda-table.toml")?;
+    /// let mut solver = edmik::Solver::from_scene(&scene)?;
+    /// let solution = solver.solve(&scene.goals[0]);
+    /// assert_eq!(solution.status, edmik::Status::Solved);
+    /// # Ok::<(), edmik::Error>(())
+    /// ```
+    pub fn from_scene(scene: &Scene) -> Result<Solver> {
+        let config = scene.options.config(Config::default());
+        let mut solver = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, config)?;
+        solver.set_options(scene.options.options(Options::default()))?;
+        Ok(solver)
     }
 }
 
@@ -756,7 +612,9 @@ struct RawRandomGoals {
 #[serde(deny_unknown_fields)]
 struct RawOptions {
     margin: Option<f64>,
-    restarts: Option<i64>,
+    /// `restarts` is the older name.
+    #[serde(alias = "restarts")]
+    attempts: Option<i64>,
     time_budget_ms: Option<f64>,
     seed: Option<u64>,
     self_collision: Option<bool>,
@@ -1062,12 +920,12 @@ impl RawOptions {
             Some(m) => m,
             None => d.margin,
         };
-        let restarts = match self.restarts {
+        let attempts = match self.attempts {
             Some(r) if r < 1 => {
-                return Err(ctx.field("options.restarts", format!("must be at least 1, got {r}")));
+                return Err(ctx.field("options.attempts", format!("must be at least 1, got {r}")));
             }
             Some(r) => r as usize,
-            None => d.restarts,
+            None => d.attempts,
         };
         let time_budget_ms = match self.time_budget_ms {
             Some(t) => ctx.positive("options.time_budget_ms", t)?,
@@ -1075,7 +933,7 @@ impl RawOptions {
         };
         Ok(SceneOptions {
             margin,
-            restarts,
+            attempts,
             time_budget_ms,
             seed: self.seed.unwrap_or(d.seed),
             self_collision: self.self_collision.unwrap_or(d.self_collision),

@@ -1,4 +1,4 @@
-//! Goal continuation: a path of goals from a start's own tip pose to the
+//! The goal path: a path of goals from a start's own tip pose to the
 //! goal, for the solve to follow stage by stage.
 //!
 //! A redundant arm that starts far from its goal — the Panda from its zero
@@ -14,7 +14,7 @@
 //! about the axis, and the rest of the way by a constant-speed rotation.
 //!
 //! ```
-//! use edmik::continuation::GoalPath;
+//! use edmik::goal_path::GoalPath;
 //! use edmik::nalgebra::{Isometry3, Point3, Vector3};
 //! use edmik::Goal;
 //!
@@ -23,7 +23,7 @@
 //! let goal = Goal::Position(Point3::new(0.0, 1.0, 0.5));
 //! let path = GoalPath::new(Point3::origin(), Vector3::z_axis(), &from, &goal);
 //! // Half way: a quarter turn's half, at the same radius and height.
-//! let half = path.at(0.5).position();
+//! let half = path.at(0.5).point();
 //! let s = std::f64::consts::FRAC_1_SQRT_2;
 //! assert!((half - Point3::new(s, s, 0.5)).norm() < 1e-12);
 //! // The arc is π/2 long: 0.25 a stage takes 7 stages.
@@ -32,7 +32,7 @@
 
 use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
 
-use crate::scene::Goal;
+use crate::goal::Goal;
 
 /// Radius below which a point counts as on the axis (metres): its angle
 /// about the axis is then taken from the other end of the path.
@@ -75,7 +75,7 @@ impl GoalPath {
             (v - axis.into_inner() * h, h)
         };
         let (ra, ha) = split(Point3::from(from.translation.vector));
-        let (rb, hb) = split(goal.position());
+        let (rb, hb) = split(goal.point());
         let (na, nb) = (ra.norm(), rb.norm());
         let (radial, turn) = match (na > ON_AXIS, nb > ON_AXIS) {
             (true, true) => {
@@ -185,9 +185,9 @@ mod tests {
                     + p.rotation.angle_to(&q.rotation)
             }
             (Goal::Aim { direction: d, .. }, Goal::Aim { direction: e, .. }) => {
-                (a.position() - b.position()).norm() + d.angle(e)
+                (a.point() - b.point()).norm() + d.angle(e)
             }
-            _ => (a.position() - b.position()).norm(),
+            _ => (a.point() - b.point()).norm(),
         }
     }
 
@@ -239,11 +239,11 @@ mod tests {
             (r, h)
         };
         let (ra, ha) = cylinder(from.translation.vector.into());
-        let (rb, hb) = cylinder(goal.position());
+        let (rb, hb) = cylinder(goal.point());
         let angle = |r: Vector3<f64>| axis.dot(&ra.cross(&r)).atan2(ra.dot(&r));
         for k in 0..=10 {
             let t = k as f64 / 10.0;
-            let (r, h) = cylinder(path.at(t).position());
+            let (r, h) = cylinder(path.at(t).point());
             let lerp = |a: f64, b: f64| a + t * (b - a);
             assert!((r.norm() - lerp(ra.norm(), rb.norm())).abs() < 1e-12);
             assert!((h - lerp(ha, hb)).abs() < 1e-12);
@@ -312,7 +312,7 @@ mod tests {
             assert_eq!(path.turn(), 0.0);
             for k in 0..=4 {
                 let t = k as f64 / 4.0;
-                let p = path.at(t).position();
+                let p = path.at(t).point();
                 assert!((p.coords - a.coords.lerp(&b.coords, t)).norm() < 1e-12);
             }
         };
@@ -326,8 +326,8 @@ mod tests {
             &Isometry3::translation(1.0, 0.0, 0.0),
             &Goal::Position(Point3::new(0.0, 2.0, 0.0)),
         );
-        assert_eq!(path.at(-1.0).position(), Point3::new(1.0, 0.0, 0.0));
-        assert_eq!(path.at(2.0).position(), Point3::new(0.0, 2.0, 0.0));
+        assert_eq!(path.at(-1.0).point(), Point3::new(1.0, 0.0, 0.0));
+        assert_eq!(path.at(2.0).point(), Point3::new(0.0, 2.0, 0.0));
     }
 
     #[test]
@@ -358,6 +358,6 @@ mod tests {
         let on_axis = Isometry3::translation(0.0, 0.0, 1.0);
         let path = GoalPath::new(Point3::origin(), z, &on_axis, &back);
         assert_eq!(path.turn, 0.0);
-        assert!((path.at(0.5).position() - Point3::new(-0.5, 0.0, 0.5)).norm() < 1e-12);
+        assert!((path.at(0.5).point() - Point3::new(-0.5, 0.0, 0.5)).norm() < 1e-12);
     }
 }

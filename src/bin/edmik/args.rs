@@ -1,0 +1,312 @@
+//! The command line's arguments, and how they become a config, options and
+//! goals.
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand};
+use edmik::eval;
+use edmik::nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
+use edmik::solver::Anchors;
+use edmik::{Chain, Config, Continuation, Goal, Options};
+
+#[derive(Parser)]
+#[command(
+    name = "edmik",
+    version,
+    about = "Collision-free inverse kinematics as low-rank EDM completion"
+)]
+pub(crate) struct Cli {
+    #[command(subcommand)]
+    pub(crate) command: Command,
+}
+
+#[derive(Subcommand)]
+pub(crate) enum Command {
+    /// Reproduce the paper's Table 1 (planar, spherical, UR10; without and with limits).
+    Table(TableArgs),
+    /// Solve one goal given on the command line, or every goal of a scene file.
+    Solve(SolveArgs),
+    /// Run the random goals of scene files and print success and timing per scene.
+    Batch(BatchArgs),
+}
+
+#[derive(clap::Args)]
+pub(crate) struct TableArgs {
+    /// Trials per row.
+    #[arg(long, default_value_t = 1000)]
+    pub(crate) trials: usize,
+    /// Seed of the random limits and goals.
+    #[arg(long, default_value_t = 0)]
+    pub(crate) seed: u64,
+    /// Only the rows whose robot is named here (comma-separated).
+    #[arg(long, value_delimiter = ',')]
+    pub(crate) rows: Vec<String>,
+    /// UR10 URDF for the paper rows.
+    #[arg(long, default_value = "scenes/robots/ur10.urdf")]
+    pub(crate) ur10: PathBuf,
+    /// Folder of real URDFs for the extra rows (Panda, KUKA iiwa 14) and the
+    /// free-space suite.
+    #[arg(long, default_value = "../shared/robots")]
+    pub(crate) robots: PathBuf,
+    /// `paper`: the paper's protocol (one attempt from the zero
+    /// configuration; `--attempts` allows more, outside the protocol).
+    /// `free-space`: twelve real arms from `--robots` with the default
+    /// pipeline (polish, up to 50 attempts).
+    #[arg(long, default_value = "paper")]
+    pub(crate) suite: Suite,
+    /// Where each trial's first attempt starts: `zero` (the zero
+    /// configuration clamped into the limits; the paper suite's default) or
+    /// `default` (the solver's own start for the goal; the free-space suite's
+    /// default).
+    #[arg(long)]
+    pub(crate) start: Option<StartArg>,
+    #[command(flatten)]
+    pub(crate) pipeline: PipelineArgs,
+    /// Print JSON.
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub(crate) enum Suite {
+    Paper,
+    FreeSpace,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub(crate) enum StartArg {
+    Zero,
+    Default,
+}
+
+#[derive(clap::Args)]
+pub(crate) struct PipelineArgs {
+    /// Treat anchors as free variables on the quotient manifold (the paper's
+    /// variant) instead of fixed.
+    #[arg(long)]
+    pub(crate) free_anchors: bool,
+    /// Trust-region iteration budget per attempt.
+    #[arg(long, default_value_t = 500)]
+    pub(crate) max_iterations: usize,
+    /// Skip the QP polish of the recovered angles.
+    #[arg(long)]
+    pub(crate) no_polish: bool,
+    /// Leave obstacles out of the distance model (only check them afterwards).
+    #[arg(long)]
+    pub(crate) no_obstacle_model: bool,
+    /// Most attempts per goal, at least 1 (overrides a scene's `attempts`).
+    #[arg(long, value_parser = at_least_one)]
+    pub(crate) attempts: Option<usize>,
+    /// Weight of the joint-limit terms in the distance model (default 0.4).
+    #[arg(long, value_parser = positive)]
+    pub(crate) limit_weight: Option<f64>,
+    /// Wall-clock budget per goal in milliseconds (overrides a scene's
+    /// `time_budget_ms`; 0: no budget, attempts only).
+    #[arg(long, value_parser = budget_ms)]
+    pub(crate) time_budget_ms: Option<std::time::Duration>,
+    /// Which chains follow a path of goals from the start's tip pose to the
+    /// goal first, where the tip must turn about the first joint's axis.
+    #[arg(long, value_enum, default_value_t = ContinuationArg::RedundantArms)]
+    pub(crate) continuation: ContinuationArg,
+    /// Turn about the first joint's axis, in radians, beyond which an
+    /// attempt follows the goal path (default π/4; 0: wherever the tip turns).
+    #[arg(long, value_parser = non_negative)]
+    pub(crate) continuation_gate: Option<f64>,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub(crate) enum ContinuationArg {
+    /// Never.
+    Off,
+    /// Revolute arms with more joints than the goal constrains.
+    RedundantArms,
+    /// Every chain with more joints than the goal constrains.
+    Redundant,
+}
+
+impl PipelineArgs {
+    /// The config and options these switches ask for.
+    pub fn pipeline(&self) -> (Config, Options) {
+        let mut config = Config::default();
+        if self.free_anchors {
+            config.anchors = Anchors::Free;
+        }
+        config.tuning.trust_region.max_iterations = self.max_iterations;
+        config.polish = !self.no_polish;
+        config.obstacle_model = !self.no_obstacle_model;
+        if let Some(w) = self.limit_weight {
+            config.tuning.graph.limit_weight = w;
+        }
+        config.continuation = match self.continuation {
+            ContinuationArg::Off => Continuation::Off,
+            ContinuationArg::RedundantArms => Continuation::RedundantArms,
+            ContinuationArg::Redundant => Continuation::Redundant,
+        };
+        if let Some(gate) = self.continuation_gate {
+            config.tuning.continuation_gate = gate;
+        }
+        let mut options = Options::default();
+        if let Some(n) = self.attempts {
+            options.max_attempts = n;
+        }
+        if let Some(budget) = self.overrides().time_budget {
+            options.time_budget = budget;
+        }
+        (config, options)
+    }
+
+    /// What these switches set in place of a scene's options.
+    pub fn overrides(&self) -> eval::Overrides {
+        eval::Overrides {
+            max_attempts: self.attempts,
+            time_budget: self.time_budget_ms.map(|b| (!b.is_zero()).then_some(b)),
+        }
+    }
+}
+
+#[derive(clap::Args)]
+pub(crate) struct SolveArgs {
+    /// Scene file (TOML or JSON); alternatively give --urdf/--builtin and a goal.
+    pub(crate) scene: Option<PathBuf>,
+    /// URDF file of the robot.
+    #[arg(long, conflicts_with = "builtin")]
+    pub(crate) urdf: Option<PathBuf>,
+    /// Base link of the chain.
+    #[arg(long, requires = "urdf")]
+    pub(crate) base: Option<String>,
+    /// Tip link of the chain.
+    #[arg(long, requires = "urdf")]
+    pub(crate) tip: Option<String>,
+    /// Built-in robot: planar-N or spherical-N.
+    #[arg(long)]
+    pub(crate) builtin: Option<String>,
+    /// Goal position x,y,z (metres, base frame).
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    pub(crate) position: Option<Vec<f64>>,
+    /// Goal orientation as a quaternion x,y,z,w.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_negative_numbers = true,
+        conflicts_with = "rpy"
+    )]
+    pub(crate) quaternion: Option<Vec<f64>>,
+    /// Goal orientation as roll,pitch,yaw (fixed axes, radians).
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    pub(crate) rpy: Option<Vec<f64>>,
+    /// Solve a scene's goals in sequence, each warm-started from the answer
+    /// before (polish first, the full pipeline only if that fails).
+    #[arg(long)]
+    pub(crate) warm_start: bool,
+    /// Folder of the URDFs named by a reference file.
+    #[arg(long)]
+    pub(crate) robots: Option<PathBuf>,
+    #[command(flatten)]
+    pub(crate) pipeline: PipelineArgs,
+    /// Print JSON.
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
+#[derive(clap::Args)]
+pub(crate) struct BatchArgs {
+    /// Scene files (TOML/JSON), or reference files (`spheres-v1` JSON).
+    #[arg(required = true)]
+    pub(crate) scenes: Vec<PathBuf>,
+    /// Folder of the URDFs named by reference files.
+    #[arg(long)]
+    pub(crate) robots: Option<PathBuf>,
+    /// Only the scenes named here (comma-separated, as the `scene` column
+    /// prints them: a reference file's `panda/icosahedron`); a name that no
+    /// file holds is an error.
+    #[arg(long, value_delimiter = ',')]
+    pub(crate) only: Vec<String>,
+    /// Worker threads, at least 1 (answers do not depend on it; timings do).
+    #[arg(long, default_value_t = 1, value_parser = at_least_one)]
+    pub(crate) threads: usize,
+    /// Skip the per-step comparison (EDM only, EDM + polish, default).
+    #[arg(long)]
+    pub(crate) no_ablation: bool,
+    #[command(flatten)]
+    pub(crate) pipeline: PipelineArgs,
+    /// Print JSON.
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
+
+/// Milliseconds ≥ 0 that fit a [`Duration`](std::time::Duration), for
+/// `--time-budget-ms`.
+pub(crate) fn budget_ms(text: &str) -> Result<std::time::Duration, String> {
+    text.parse::<f64>()
+        .ok()
+        .and_then(|ms| std::time::Duration::try_from_secs_f64(ms / 1e3).ok())
+        .ok_or_else(|| format!("expected milliseconds between 0 and 1e21, got {text:?}"))
+}
+
+/// A finite number > 0, for `--limit-weight`.
+pub(crate) fn positive(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
+        _ => Err(format!("expected a number > 0, got {text:?}")),
+    }
+}
+
+/// A finite number ≥ 0, for `--continuation-gate`.
+pub(crate) fn non_negative(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
+        _ => Err(format!("expected a number ≥ 0, got {text:?}")),
+    }
+}
+
+/// A whole number ≥ 1, for `--attempts` and `--threads`.
+pub(crate) fn at_least_one(text: &str) -> Result<usize, String> {
+    match text.parse::<usize>() {
+        Ok(n) if n >= 1 => Ok(n),
+        _ => Err(format!("expected a whole number ≥ 1, got {text:?}")),
+    }
+}
+
+/// The goal given by `--position` and `--quaternion` or `--rpy`.
+pub(crate) fn goal_from_args(chain: &Chain, a: &SolveArgs) -> edmik::Result<Goal> {
+    let Some(p) = &a.position else {
+        return Err(edmik::Error::Invalid(
+            "a goal needs --position x,y,z".into(),
+        ));
+    };
+    let count = |name: &str, v: &Option<Vec<f64>>, n: usize| match v {
+        Some(v) if v.len() != n || v.iter().any(|x| !x.is_finite()) => Err(edmik::Error::Invalid(
+            format!("--{name} takes {n} finite comma-separated numbers, got {v:?}"),
+        )),
+        _ => Ok(()),
+    };
+    count("position", &a.position, 3)?;
+    count("quaternion", &a.quaternion, 4)?;
+    count("rpy", &a.rpy, 3)?;
+    let position = Point3::new(p[0], p[1], p[2]);
+    let rotation = match (&a.quaternion, &a.rpy) {
+        (Some(q), _) => {
+            let quat = edmik::nalgebra::Quaternion::new(q[3], q[0], q[1], q[2]);
+            if quat.norm().is_nan() || quat.norm() <= 1e-12 {
+                return Err(edmik::Error::Invalid(
+                    "--quaternion must not be zero".into(),
+                ));
+            }
+            Some(UnitQuaternion::from_quaternion(quat))
+        }
+        (None, Some(r)) => Some(UnitQuaternion::from_euler_angles(r[0], r[1], r[2])),
+        (None, None) => None,
+    };
+    Ok(match rotation {
+        Some(r) if chain.kind == edmik::ChainKind::Spherical => Goal::Aim {
+            position,
+            direction: edmik::nalgebra::Unit::new_normalize(r * edmik::nalgebra::Vector3::z()),
+        },
+        Some(r) => Goal::Pose(Isometry3::from_parts(
+            Translation3::from(position.coords),
+            r,
+        )),
+        None => Goal::Position(position),
+    })
+}

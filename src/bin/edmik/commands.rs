@@ -1,0 +1,335 @@
+//! The commands: `table`, `solve`, `batch`.
+
+use std::path::Path;
+use std::process::ExitCode;
+
+use edmik::eval::{self, GoalAnswer, Row};
+use edmik::{Chain, Solution, Solver, Status};
+
+use crate::args::{self, BatchArgs, SolveArgs, StartArg, Suite, TableArgs};
+use crate::print;
+
+/// `edmik table`: the paper's Table 1, or the free-space suite.
+pub(crate) fn table(a: TableArgs) -> edmik::Result<ExitCode> {
+    let (config, mut options) = a.pipeline.pipeline();
+    let (mut specs, notes) = match a.suite {
+        Suite::Paper => {
+            // The protocol: one attempt, unless asked otherwise.
+            if a.pipeline.attempts.is_none() {
+                options.max_attempts = 1;
+            }
+            eval::table_rows(&a.ur10, Some(a.robots.as_path()))?
+        }
+        Suite::FreeSpace => {
+            // A success here is precise: pose error at most polish's tolerance.
+            options.position_tolerance = config.tuning.polish.tolerance;
+            options.orientation_tolerance = config.tuning.polish.tolerance;
+            eval::free_space_rows(&a.robots)?
+        }
+    };
+    let start = match (a.start, a.suite) {
+        (Some(StartArg::Zero), _) | (None, Suite::Paper) => eval::Start::Zero,
+        (Some(StartArg::Default), _) | (None, Suite::FreeSpace) => eval::Start::Default,
+    };
+    if !a.rows.is_empty() {
+        specs.retain(|s| a.rows.iter().any(|r| r == &s.robot));
+    }
+    for n in &notes {
+        eprintln!("note: {n}");
+    }
+    let mut rows: Vec<Row> = Vec::new();
+    if !a.json {
+        println!(
+            "{:<16} {:>7} {:>9} {:>9} {:>9} {:>9} {:>9} {:>8} {:>9} {:>8} {:>10}",
+            "robot",
+            "trials",
+            "success%",
+            "1st try%",
+            "mean ms",
+            "median",
+            "p95",
+            "paper%",
+            "paper ms",
+            "attempts",
+            "max err m"
+        );
+    }
+    for spec in &specs {
+        let row = eval::run_row(
+            spec,
+            a.trials,
+            eval::row_seed(a.seed, spec),
+            (&config, &options),
+            start,
+        )?;
+        if !a.json {
+            let name = format!(
+                "{}{}{}",
+                row.robot,
+                if spec.random_limits { "*" } else { "" },
+                if row.extra { " (extra)" } else { "" }
+            );
+            println!(
+                "{:<16} {:>7} {:>9} {:>9} {:>9.3} {:>9.3} {:>9.3} {:>8} {:>9} {:>8.2} {:>10.1e}",
+                name,
+                row.trials,
+                print::pct(row.success_rate),
+                print::pct(row.first_attempt_rate),
+                row.mean_ms,
+                row.median_ms,
+                row.p95_ms,
+                row.paper_success_rate.map_or("-".into(), print::pct),
+                row.paper_mean_ms.map_or("-".into(), |m| format!("{m:.1}")),
+                row.mean_attempts,
+                row.max_position_error,
+            );
+        }
+        rows.push(row);
+    }
+    if a.json {
+        print::json(&eval::TableReport { rows, notes });
+    } else {
+        println!(
+            "* random symmetric joint limits (≥ 0.2 rad about 0); (extra) = the robot's own URDF limits"
+        );
+        println!(
+            "first attempts start from {}",
+            match start {
+                eval::Start::Zero => "the zero configuration (clamped into the limits)",
+                eval::Start::Default => "the solver's default start for the goal",
+            }
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `edmik solve`: one goal from the command line, or a scene's goals.
+pub(crate) fn solve(a: SolveArgs) -> edmik::Result<ExitCode> {
+    if let Some(path) = &a.scene {
+        return solve_scenes(path, &a);
+    }
+    let chain = match (&a.urdf, &a.builtin) {
+        (Some(u), _) => {
+            let (Some(b), Some(t)) = (&a.base, &a.tip) else {
+                return Err(edmik::Error::Invalid(
+                    "--urdf needs --base and --tip".into(),
+                ));
+            };
+            Chain::from_urdf_file(u, b, t)?
+        }
+        (None, Some(b)) => Chain::builtin_by_name(b)?,
+        (None, None) => {
+            return Err(edmik::Error::Invalid(
+                "give a scene file, or --urdf FILE --base LINK --tip LINK, or --builtin NAME"
+                    .into(),
+            ));
+        }
+    };
+    let goal = args::goal_from_args(&chain, &a)?;
+    let (config, options) = a.pipeline.pipeline();
+    let mut solver = Solver::new(chain, config)?;
+    solver.set_options(options)?;
+    let sol = solver.solve(&goal);
+    let code = exit_for(std::slice::from_ref(&sol));
+    if a.json {
+        print::json(&print::Goals {
+            goals: vec![GoalAnswer::new(&solver, sol)],
+        });
+    } else {
+        print::solution(&solver, "goal 0", &sol);
+    }
+    Ok(code)
+}
+
+/// 0 when every goal is solved, else 1.
+fn exit_for(sols: &[Solution]) -> ExitCode {
+    if sols.iter().all(|s| s.status == Status::Solved) {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    }
+}
+
+fn solve_scenes(path: &Path, a: &SolveArgs) -> edmik::Result<ExitCode> {
+    if a.urdf.is_some() || a.builtin.is_some() || a.position.is_some() {
+        return Err(edmik::Error::Invalid(
+            "a scene file brings its own robot and goals: drop --urdf/--builtin/--position".into(),
+        ));
+    }
+    let scenes = edmik::scene::load_any(path, a.robots.as_deref())?;
+    let mut out = Vec::new();
+    let mut solved = true;
+    for scene in &scenes {
+        let (config, options) = a.pipeline.pipeline();
+        let (config, options) =
+            eval::scene_pipeline(scene, (&config, &options), &a.pipeline.overrides());
+        let mut solver = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, config)?;
+        solver.set_options(options)?;
+        let goals = if scene.goals.is_empty() {
+            let count = scene.random_goals.map_or(0, |r| r.count);
+            let seed = scene.random_goals.map_or(0, |r| r.seed);
+            eval::random_goals(&mut solver, count, seed, 2_000_000)
+        } else {
+            scene.goals.clone()
+        };
+        if !a.json {
+            println!(
+                "scene {} ({}): {} goal(s)",
+                scene.name,
+                scene.chain.name,
+                goals.len()
+            );
+            for w in solver.warnings() {
+                println!("  warning: {w}");
+            }
+            if goals.is_empty() {
+                println!(
+                    "  no goals: no collision-free configuration found to draw random goals from"
+                );
+            }
+        }
+        let mut sols = Vec::new();
+        let mut previous: Option<Vec<f64>> = None;
+        let base_seed = solver.options().seed;
+        for (i, goal) in goals.iter().enumerate() {
+            solver.set_seed(eval::goal_seed(base_seed, i));
+            let sol = match (&previous, a.warm_start) {
+                (Some(p), true) => solver.track(goal, p)?,
+                _ => solver.solve(goal),
+            };
+            if sol.status == Status::Solved {
+                previous = Some(sol.q.clone());
+            }
+            if !a.json {
+                print::solution(&solver, &format!("  goal {i}"), &sol);
+            }
+            sols.push(sol);
+        }
+        solved &= sols.iter().all(|s| s.status == Status::Solved);
+        if a.json {
+            out.push(eval::SceneAnswers {
+                scene: scene.name.clone(),
+                robot: scene.chain.name.clone(),
+                warnings: solver.warnings().to_vec(),
+                goals: sols.into_iter().map(|s| GoalAnswer::new(&solver, s)).collect(),
+            });
+        }
+    }
+    if a.json {
+        print::json(&print::Scenes { scenes: out });
+    }
+    Ok(if solved {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
+/// `edmik batch`: every scene's goals, a summary per scene.
+pub(crate) fn batch(a: BatchArgs) -> edmik::Result<ExitCode> {
+    let (config, options) = a.pipeline.pipeline();
+    let mut runs = Vec::new();
+    let mut errors = Vec::new();
+    if !a.json {
+        println!(
+            "{:<28} {:<14} {:>5} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}",
+            "scene",
+            "robot",
+            "goals",
+            "success%",
+            "free%",
+            "mean ms",
+            "median",
+            "p95",
+            "EDM%",
+            "+polish%"
+        );
+    }
+    let mut named = vec![false; a.only.len()];
+    for path in &a.scenes {
+        let scenes = match edmik::scene::load_any(path, a.robots.as_deref()) {
+            Ok(s) => s,
+            Err(e) => {
+                eprintln!("edmik: {e}");
+                errors.push(eval::SceneError {
+                    scene: path.display().to_string(),
+                    error: e.to_string(),
+                });
+                continue;
+            }
+        };
+        for scene in &scenes {
+            if !a.only.is_empty() {
+                let Some(k) = a.only.iter().position(|n| *n == scene.name) else {
+                    continue;
+                };
+                named[k] = true;
+            }
+            match eval::run_scene(
+                scene,
+                (&config, &options),
+                &a.pipeline.overrides(),
+                a.threads,
+                !a.no_ablation,
+            ) {
+                Ok(run) => {
+                    if !a.json {
+                        let ab = |f: fn(&eval::Ablation) -> f64| {
+                            run.ablation.as_ref().map_or("-".to_string(), |x| print::pct(f(x)))
+                        };
+                        println!(
+                            "{:<28} {:<14} {:>5} {:>8} {:>8} {:>8.3} {:>8.3} {:>8.3} {:>8} {:>8}",
+                            run.scene,
+                            run.robot,
+                            run.goals,
+                            print::pct(run.success_rate),
+                            print::pct(run.collision_free_rate),
+                            run.mean_ms,
+                            run.median_ms,
+                            run.p95_ms,
+                            ab(|x| x.edm_only.success_rate),
+                            ab(|x| x.edm_polish.success_rate),
+                        );
+                        for w in &run.warnings {
+                            println!("    warning: {w}");
+                        }
+                    }
+                    runs.push(run);
+                }
+                Err(e) => {
+                    let msg = format!("{}: {e}", scene.name);
+                    if a.json {
+                        eprintln!("edmik: {msg}");
+                    } else {
+                        println!("{:<28} {:<14} error: {e}", scene.name, scene.chain.name);
+                    }
+                    errors.push(eval::SceneError {
+                        scene: scene.name.clone(),
+                        error: e,
+                    });
+                }
+            }
+        }
+    }
+    for (name, _) in a.only.iter().zip(&named).filter(|(_, found)| !**found) {
+        let e = format!("--only: no scene named {name:?} in the files given");
+        eprintln!("edmik: {e}");
+        errors.push(eval::SceneError {
+            scene: name.clone(),
+            error: e,
+        });
+    }
+    let failed = !errors.is_empty();
+    if a.json {
+        print::json(&eval::BatchReport {
+            scenes: runs,
+            errors,
+        });
+    }
+    Ok(if !failed {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(2)
+    })
+}
+

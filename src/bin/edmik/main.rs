@@ -1,0 +1,27 @@
+//! The `edmik` command line: `table`, `solve`, `batch` (each with `--json`).
+
+mod args;
+mod commands;
+mod print;
+
+use std::process::ExitCode;
+
+use clap::Parser;
+
+use args::{Cli, Command};
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Table(a) => commands::table(a),
+        Command::Solve(a) => commands::solve(a),
+        Command::Batch(a) => commands::batch(a),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("edmik: {e}");
+            ExitCode::from(2)
+        }
+    }
+}

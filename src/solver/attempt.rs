@@ -1,0 +1,386 @@
+//! One attempt from a start: the Riemannian solve (after the goal path,
+//! where one runs), recovery, probes and polish, flips of an answer in
+//! collision, and the checks by forward kinematics, limits and parry.
+
+use nalgebra::Point3;
+
+use super::{Continuation, Failures, Setup, Solver, redundant};
+use crate::collision::Clearance;
+use crate::goal::{Goal, GoalKind};
+use crate::goal_path::GoalPath;
+use crate::graph::Graph;
+use crate::polish::{ContactSource, PolishReport, PolishSettings};
+use crate::recover;
+use crate::riemannian::{self, Anchors, Cost, Report, TrustRegionSettings};
+use crate::robot::{Chain, ChainKind};
+
+/// What one attempt produced.
+pub(super) struct Attempt {
+    pub(super) failures: Failures,
+    pub(super) position_error: f64,
+    pub(super) orientation_error: f64,
+    pub(super) clearance: Option<Clearance>,
+    pub(super) report: Option<Report>,
+    pub(super) residual: f64,
+    pub(super) polish: Option<PolishReport>,
+}
+
+impl Attempt {
+    /// Sort key: fewer pose failures, then no collision, then a converged
+    /// polish, then smaller error, then more clearance.
+    pub(super) fn key(&self) -> (usize, bool, bool, f64, f64) {
+        (
+            self.failures.pose(),
+            self.failures.collision,
+            self.polish.is_some_and(|p| !p.converged),
+            self.position_error + self.orientation_error,
+            -self.clearance.map_or(0.0, |c| c.distance),
+        )
+    }
+}
+
+impl Solver {
+    /// One attempt from `self.q`: the Riemannian solve, recovery, polish and
+    /// verification, the answer left in `self.q`. With polish on, the solve
+    /// runs in chunks of `polish_probe` iterations and hands over as soon as
+    /// the recovered angles polish to a precise, verified answer. `path`:
+    /// whether the solve may follow a goal path first.
+    pub(super) fn attempt(
+        &mut self,
+        setup: &Setup,
+        goal: &Goal,
+        obstacles: bool,
+        path: bool,
+    ) -> (Attempt, Report) {
+        let chain = &setup.chain;
+        let graph = setup.graph(GoalKind::of(goal), obstacles);
+        let len = graph.len() * graph.dim;
+        self.x.resize(len, 0.0);
+        self.target.resize(len, 0.0);
+        graph.points_at(chain, &self.q, &mut self.frames, &mut self.x);
+        // Both variants start with the anchors at their known places.
+        self.anchor_at(graph, chain, goal, true);
+        let anchors = self.setup.config.anchors;
+        self.q_start.clone_from(&self.q);
+        let mut tr = self.setup.config.tuning.trust_region.clone();
+        let polish = self.setup.config.polish;
+        let strict = tr.cost_tolerance;
+        if polish {
+            tr.cost_tolerance = tr.cost_tolerance.max(self.setup.config.tuning.polish_handoff);
+        }
+        let budget = tr.max_iterations;
+        let (probe, stall_ratio) = if setup.obstacles.is_empty() {
+            (self.setup.config.tuning.polish_probe, self.setup.config.tuning.stall_ratio)
+        } else {
+            (
+                self.setup.config.tuning.polish_probe_among_obstacles,
+                self.setup.config.tuning.stall_ratio_among_obstacles,
+            )
+        };
+        let chunk = if polish && probe > 0 { probe } else { budget };
+        let restarts = self.options.max_attempts > 1;
+        let give_up = restarts && !redundant(chain, goal);
+        let mut total: Option<Report> = None;
+        // Iterations and cost where the current stall window began.
+        let mut mark = (0, f64::INFINITY);
+        if let Some((path, stages)) = path.then(|| self.goal_path(setup, goal)).flatten() {
+            total = Some(self.follow(graph, chain, goal, &path, stages, &tr));
+        }
+        loop {
+            let used = total.map_or(0, |t| t.iterations);
+            tr.max_iterations = chunk.min(budget.saturating_sub(used));
+            let cost = Cost {
+                graph,
+                extra: &self.extra,
+            };
+            let report = riemannian::solve(&cost, anchors, &mut self.x, &mut self.ws, &tr);
+            tr.initial_radius = report.radius;
+            let sum = total.map_or(report, |t| t.then(report));
+            total = Some(sum);
+            // A window of iterations that hardly lowers the cost is a local
+            // minimum: give the budget to the next start instead.
+            let mut stalled = false;
+            if sum.iterations >= mark.0 + self.setup.config.tuning.stall_window.max(1) {
+                stalled = chunk < budget && restarts && report.cost > stall_ratio * mark.1;
+                mark = (sum.iterations, report.cost);
+            }
+            let finished =
+                stalled || report.stop != riemannian::Stop::Iterations || sum.iterations >= budget;
+            // Recover into a copy of the point set: with free anchors the
+            // alignment must not disturb the solve's own coordinates.
+            self.x_aligned.clone_from(&self.x);
+            if anchors == Anchors::Free {
+                recover::align_anchors(graph, &mut self.x_aligned, &self.target);
+            }
+            self.q.clone_from(&self.q_start);
+            let residual = recover::recover(
+                chain,
+                graph,
+                goal,
+                &self.x_aligned,
+                &mut self.q,
+                &mut self.frames,
+            );
+            // The bounds hold up to the solver's tolerance; the answer must
+            // hold exactly (forward kinematics then judges the clamped angles).
+            chain.clamp(&mut self.q);
+            // A probe is a cheap polish (no QP, few steps); the last try is
+            // the full one.
+            if !finished && polish {
+                let saved = self.q.clone();
+                let p = self.probe(setup, goal);
+                if p.converged {
+                    let a = self.verify(setup, goal, Some(sum), residual, Some(p));
+                    let a = self.flipped(setup, goal, a);
+                    // A non-redundant chain's precise answer in collision
+                    // ends the attempt too where another follows: the next
+                    // start costs less than going on from here (a redundant
+                    // one's solve may still move along its solutions).
+                    if a.failures.none() || a.failures.collision_only() && give_up {
+                        return (a, sum);
+                    }
+                }
+                self.q = saved;
+                continue;
+            }
+            // A stalled solve sits in a local minimum, and the next start
+            // follows: a probe judges it, and the full polish runs only where
+            // the probe comes near the goal (see `Settings::stall_ratio`).
+            let near = self.setup.config.tuning.stall_polish_within;
+            let polished = polish.then(|| match stalled.then(|| self.probe(setup, goal)) {
+                Some(p) if p.converged || p.position_error > near || p.orientation_error > near => {
+                    p
+                }
+                _ => self.polish(setup, goal),
+            });
+            let a = self.verify(setup, goal, Some(sum), residual, polished);
+            let a = self.flipped(setup, goal, a);
+            // Handed over too early: polish could not finish from there, so
+            // the solve goes on to its own tolerance.
+            let early = report.stop == riemannian::Stop::Cost
+                && tr.cost_tolerance > strict
+                && sum.iterations < budget;
+            // An answer that only collides stays one there.
+            let precise = a.failures.none() && polished.is_none_or(|p| p.converged);
+            if early && !precise && !(a.failures.collision_only() && restarts) {
+                tr.cost_tolerance = strict;
+                continue;
+            }
+            return (a, sum);
+        }
+    }
+
+    /// The goal path an attempt from `self.q` follows first, and its
+    /// stages, if any: in free space where the settings ask for one, the
+    /// start's tip must turn about the first joint's axis by more than the
+    /// gate, and it is more than one stage away from `goal`.
+    fn goal_path(&mut self, setup: &Setup, goal: &Goal) -> Option<(GoalPath, usize)> {
+        let chain = &setup.chain;
+        let on = match self.setup.config.continuation {
+            Continuation::Off => false,
+            Continuation::RedundantArms => chain.kind == ChainKind::Arm && redundant(chain, goal),
+            Continuation::Redundant => redundant(chain, goal),
+        };
+        if !on || !setup.obstacles.is_empty() || self.setup.config.tuning.continuation_stages < 2 {
+            return None;
+        }
+        chain.body_frames(&self.q, &mut self.frames);
+        let first = &chain.joints[0];
+        let path = GoalPath::new(
+            Point3::from(first.origin.translation.vector),
+            first.origin.rotation * first.axis,
+            &chain.tip_pose(&self.frames),
+            goal,
+        );
+        let s = &self.setup.config.tuning;
+        let stages = path.stages(
+            s.continuation_step * chain.reach(),
+            s.continuation_turn,
+            s.continuation_stages,
+        );
+        (path.turn().abs() > s.continuation_gate && stages > 1).then_some((path, stages))
+    }
+
+    /// Puts the anchors at `goal`: in `self.target`, in the free variant's
+    /// anchor edges, and in the point set `self.x` with fixed anchors or
+    /// where `into_x` asks.
+    fn anchor_at(&mut self, graph: &Graph, chain: &Chain, goal: &Goal, into_x: bool) {
+        let free = self.setup.config.anchors == Anchors::Free;
+        graph.place_anchors(chain, goal, &mut self.target);
+        if !free || into_x {
+            graph.place_anchors(chain, goal, &mut self.x);
+        }
+        self.extra.clear();
+        if free {
+            graph.anchor_edges(&self.target, &mut self.extra);
+        }
+    }
+
+    /// Solves for the goals of the first `stages - 1` of `stages` stages
+    /// along `path`, each from the answer to the one before, and puts the
+    /// anchors back at `goal`. The iterations spent, in a report.
+    fn follow(
+        &mut self,
+        graph: &Graph,
+        chain: &Chain,
+        goal: &Goal,
+        path: &GoalPath,
+        stages: usize,
+        tr: &TrustRegionSettings,
+    ) -> Report {
+        let anchors = self.setup.config.anchors;
+        let mut stage_tr = tr.clone();
+        stage_tr.cost_tolerance = self.setup.config.tuning.continuation_tolerance;
+        // At most half the attempt's budget; the rest is the goal's own.
+        let cap = tr.max_iterations / 2;
+        let mut total: Option<Report> = None;
+        for k in 1..stages {
+            let used = total.map_or(0, |t| t.iterations);
+            stage_tr.max_iterations = self.setup.config.tuning.continuation_iterations.min(cap - used);
+            // Fixed anchors move with the stage's goal; free ones start there
+            // and then follow their known distances.
+            self.anchor_at(graph, chain, &path.at(k as f64 / stages as f64), k == 1);
+            let cost = Cost {
+                graph,
+                extra: &self.extra,
+            };
+            let report = riemannian::solve(&cost, anchors, &mut self.x, &mut self.ws, &stage_tr);
+            total = Some(total.map_or(report, |t| t.then(report)));
+            if total.is_some_and(|t| t.iterations >= cap) {
+                break;
+            }
+        }
+        self.anchor_at(graph, chain, goal, false);
+        total.expect("a path of at least two stages")
+    }
+
+    /// An answer `a` (in `self.q`) that reaches the goal but collides: its
+    /// flips, single ones first, then pairs, then all three, and the first
+    /// of them that passes every check replaces it (in `self.q`); else `a`
+    /// stays. `self.frames` is left at the last flip tried.
+    fn flipped(&mut self, setup: &Setup, goal: &Goal, a: Attempt) -> Attempt {
+        if !a.failures.collision_only() || setup.flips.is_empty() {
+            return a;
+        }
+        self.q_flip.clone_from(&self.q);
+        let all = 1usize << setup.flips.len();
+        let masks = (1..=setup.flips.len())
+            .flat_map(|k| (1..all).filter(move |m| m.count_ones() as usize == k));
+        for mask in masks {
+            self.q.clone_from(&self.q_flip);
+            let mut exact = true;
+            for (bit, &j) in setup.flips.iter().enumerate() {
+                if mask >> bit & 1 == 1 {
+                    exact &= setup.chain.flip(&mut self.q, j, &mut self.frames);
+                }
+            }
+            // Limits first: they cost no parry query.
+            if exact
+                && setup
+                    .chain
+                    .within_limits(&self.q, self.setup.config.tuning.limit_tolerance)
+            {
+                let f = self.verify(setup, goal, a.report, a.residual, a.polish);
+                if f.failures.none() {
+                    return f;
+                }
+            }
+        }
+        self.q.clone_from(&self.q_flip);
+        a
+    }
+
+    /// A cheap polish of `self.q`: the closed-form steps only, at most
+    /// `polish_probe_steps` of them, without contact constraints (parry judges
+    /// the answer; against probes with them: 10 % less work on the Panda and
+    /// iiwa14 scenes, as many or fewer attempts).
+    fn probe(&mut self, setup: &Setup, goal: &Goal) -> PolishReport {
+        let mut ps = self.setup.config.tuning.polish.clone();
+        ps.qp = crate::polish::QpMode::Never;
+        ps.max_steps = self.setup.config.tuning.polish_probe_steps;
+        self.polish_with(setup, goal, ps, false)
+    }
+
+    /// Polishes `self.q` towards `goal` with the QP. A non-redundant chain
+    /// polishes without contacts first; where that lands in collision from a
+    /// clear start, it polishes again with them, so that polish never trades
+    /// a clear answer for one in collision (UR10 in the bundled cube,
+    /// icosahedron and reference scenes: 2.5× less work for the same
+    /// success than with contacts throughout).
+    pub(super) fn polish(&mut self, setup: &Setup, goal: &Goal) -> PolishReport {
+        let ps = self.setup.config.tuning.polish.clone();
+        if setup.collision.is_none() || redundant(&setup.chain, goal) {
+            return self.polish_with(setup, goal, ps, true);
+        }
+        let (chain, margin) = (&setup.chain, self.setup.config.margin);
+        self.q_polish.clone_from(&self.q);
+        let report = self.polish_with(setup, goal, ps.clone(), false);
+        chain.body_frames(&self.q, &mut self.frames);
+        if setup.clear(&self.frames, margin) {
+            return report;
+        }
+        chain.body_frames(&self.q_polish, &mut self.frames);
+        if !setup.clear(&self.frames, margin) {
+            return report;
+        }
+        self.q.clone_from(&self.q_polish);
+        self.polish_with(setup, goal, ps, true)
+    }
+
+    /// Polishes `self.q` with `ps` (its margin replaced by the solver's), the
+    /// contacts as constraints or not. Probes and the first polish of a
+    /// non-redundant chain leave them out: its solution is isolated, polish
+    /// cannot steer it past an obstacle, and parry judges where it lands.
+    fn polish_with(
+        &mut self,
+        setup: &Setup,
+        goal: &Goal,
+        mut ps: PolishSettings,
+        contacts: bool,
+    ) -> PolishReport {
+        ps.margin = self.setup.config.margin;
+        let contacts = setup
+            .collision
+            .as_ref()
+            .filter(|_| contacts)
+            .map(|c| c as &dyn ContactSource);
+        self.polisher
+            .polish(&setup.chain, goal, &mut self.q, contacts, &ps)
+    }
+
+    /// Checks `self.q` by forward kinematics, limits and parry.
+    pub(super) fn verify(
+        &mut self,
+        setup: &Setup,
+        goal: &Goal,
+        report: Option<Report>,
+        residual: f64,
+        polish: Option<PolishReport>,
+    ) -> Attempt {
+        let chain = &setup.chain;
+        chain.body_frames(&self.q, &mut self.frames);
+        let (pe, oe) = goal.errors(&chain.tip_pose(&self.frames));
+        let clearance = setup
+            .collision
+            .as_ref()
+            .and_then(|c| c.clearance(chain, &self.frames));
+        // NaN fails every check.
+        let above = |x: f64, tol: f64| x.is_nan() || x > tol;
+        let failures = Failures {
+            position: above(pe, self.options.position_tolerance),
+            orientation: above(oe, self.options.orientation_tolerance),
+            limits: !chain.within_limits(&self.q, self.setup.config.tuning.limit_tolerance),
+            collision: clearance
+                .is_some_and(|c| c.distance.is_nan() || c.distance < self.setup.config.margin),
+        };
+        Attempt {
+            failures,
+            position_error: pe,
+            orientation_error: oe,
+            clearance,
+            report,
+            residual,
+            polish,
+        }
+    }
+}

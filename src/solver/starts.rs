@@ -1,0 +1,168 @@
+//! Where attempts start: the default first start for a goal, the start pool
+//! of collision-free configurations, and random restarts.
+
+use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use super::{Setup, Solver};
+use crate::goal::Goal;
+
+/// Collision-free configurations within limits and their tip poses.
+pub(super) struct Pool {
+    /// `tips.len()` configurations of `dof` angles each, one after another.
+    q: Vec<f64>,
+    tips: Vec<Isometry3<f64>>,
+}
+
+impl Setup {
+    /// The start pool (drawn on first use; the same on every thread).
+    pub(super) fn pool(&self) -> &Pool {
+        let margin = self.config.margin;
+        self.pool.get_or_init(|| {
+            let chain = &self.chain;
+            let (size, draws) = (self.config.start_pool, self.config.tuning.start_pool_draws);
+            let mut rng = ChaCha8Rng::seed_from_u64(0x5eed_9001);
+            let mut frames = vec![Isometry3::identity(); chain.dof() + 1];
+            let mut q = vec![0.0; chain.dof()];
+            let mut pool = Pool {
+                q: Vec::with_capacity(size * chain.dof()),
+                tips: Vec::with_capacity(size),
+            };
+            for _ in 0..draws {
+                if pool.tips.len() >= size {
+                    break;
+                }
+                chain.random_config_into(&mut rng, &mut q);
+                chain.body_frames(&q, &mut frames);
+                if self.clear(&frames, margin) {
+                    pool.q.extend_from_slice(&q);
+                    pool.tips.push(chain.tip_pose(&frames));
+                }
+            }
+            pool
+        })
+    }
+}
+
+impl Solver {
+    /// The default first start for `goal`.
+    ///
+    /// In free space: of a few candidate configurations, the one whose tip
+    /// pose comes closest to the goal. Every candidate has each limited joint
+    /// at the middle of its range (others at 0), the second to fourth joints
+    /// turned by −π/4, 0 or +π/4 (clamped into the limits; 27 candidates on
+    /// arms), and the first joint turned so that the tip faces the goal.
+    /// Closeness is the position error plus `0.3 · reach / π` per radian of
+    /// orientation error. A few microseconds on a 7-joint arm; the joints
+    /// beyond the fourth are not recomputed per candidate.
+    ///
+    /// Among obstacles: the [neutral](Chain::neutral) configuration with the
+    /// first joint turned to face the goal (there the first attempt from the
+    /// closest candidate solved fewer goals on most bundled and reference
+    /// scenes).
+    pub fn start_for(&self, goal: &Goal) -> Vec<f64> {
+        let chain = self.chain();
+        let n = chain.dof();
+        let grid = self.setup.obstacles.is_empty();
+        let mut base: Vec<f64> = if grid {
+            chain
+                .joints
+                .iter()
+                .map(|j| j.limits.map_or(0.0, |l| l.mid()))
+                .collect()
+        } else {
+            chain.neutral()
+        };
+        // Joints 0..varied change per candidate; the rest of the chain, from
+        // the frame after joint `varied - 1` to the tip, does not.
+        let varied = n.min(4);
+        let mut frames = vec![Isometry3::identity(); n + 1];
+        chain.body_frames(&base, &mut frames);
+        let distal = frames[varied].inverse() * chain.tip_pose(&frames);
+        let tip_at = |q: &[f64]| {
+            let mut f = Isometry3::identity();
+            for (j, &t) in chain.joints.iter().zip(&q[..varied]) {
+                f = f * j.origin * UnitQuaternion::from_axis_angle(&j.axis, t);
+            }
+            f * distal
+        };
+        let first = &chain.joints[0];
+        let axis = first.axis.into_inner();
+        let perp = |v: Vector3<f64>| v - axis * axis.dot(&v);
+        let target = perp((first.origin.inverse() * goal.point()).coords);
+        let mut best = (f64::INFINITY, base.clone());
+        let mid = base.clone();
+        let candidates = if grid {
+            3usize.pow(varied.saturating_sub(1) as u32)
+        } else {
+            1
+        };
+        for code in 0..candidates {
+            base.copy_from_slice(&mid);
+            let mut c = code;
+            // Digits of `code`, base 3: 0, −π/4 or +π/4 (code 0: no turn).
+            for t in &mut base[1..varied] {
+                *t += [0.0, -1.0, 1.0][c % 3] * std::f64::consts::FRAC_PI_4;
+                c /= 3;
+            }
+            chain.clamp(&mut base);
+            // Face the goal: turn the first joint by the angle between the
+            // tip and the goal about its axis.
+            let tip = first.origin.inverse() * Point3::from(tip_at(&base).translation.vector);
+            let now = perp(tip.coords);
+            if now.norm() > 1e-9 && target.norm() > 1e-9 {
+                base[0] += axis.dot(&now.cross(&target)).atan2(now.dot(&target));
+                chain.clamp(&mut base);
+            }
+            let score = self.setup.closeness(goal, &tip_at(&base));
+            if score < best.0 {
+                best = (score, base.clone());
+            }
+        }
+        best.1
+    }
+
+    /// A restart from the start pool into `self.q`: its `k`-th closest entry
+    /// to `goal` (`k` from 0; the entries are ranked when `k` is 0). False
+    /// once the pool is used up.
+    pub(super) fn pool_start(&mut self, setup: &Setup, goal: &Goal, k: usize) -> bool {
+        if setup.config.start_pool == 0 {
+            return false;
+        }
+        let pool = setup.pool();
+        if k == 0 {
+            self.pool_order.clear();
+            self.pool_order.extend(
+                pool.tips
+                    .iter()
+                    .enumerate()
+                    .map(|(i, tip)| (setup.closeness(goal, tip), i)),
+            );
+            // Ties keep the pool's order: deterministic.
+            self.pool_order.sort_by(|a, b| a.0.total_cmp(&b.0));
+        }
+        let Some(&(_, i)) = self.pool_order.get(k) else {
+            return false;
+        };
+        let n = setup.chain.dof();
+        self.q.copy_from_slice(&pool.q[i * n..(i + 1) * n]);
+        true
+    }
+
+    /// A random configuration within limits into `self.q`: the first of a few
+    /// draws that is collision-free, else the last draw.
+    pub(super) fn random_start(&mut self, setup: &Setup, rng: &mut ChaCha8Rng) {
+        let chain = &setup.chain;
+        for _ in 0..16 {
+            chain.random_config_into(rng, &mut self.q);
+            if setup.collision.is_none() {
+                return;
+            }
+            chain.body_frames(&self.q, &mut self.frames);
+            if setup.clear(&self.frames, self.setup.config.margin) {
+                return;
+            }
+        }
+    }
+}
