@@ -482,8 +482,8 @@ impl CollisionModel {
         debug_assert_eq!(frames.len(), chain.dof() + 1, "one frame per body");
         let mut best: Option<Clearance> = None;
         let mut cutoff = Real::INFINITY;
-        let mut consider = |hit: Option<Hit>, link: usize, other: Body, cutoff: &mut Real| {
-            if let Some(h) = hit
+        self.for_each_pair(frames, |g1, p1, g2, p2, link, other| {
+            if let Some(h) = signed::<false>(g1, p1, g2, p2, cutoff)
                 && best.is_none_or(|b| h.dist < b.distance)
             {
                 best = Some(Clearance {
@@ -491,30 +491,9 @@ impl CollisionModel {
                     link,
                     other,
                 });
-                *cutoff = h.dist;
+                cutoff = h.dist;
             }
-        };
-        for lp in &self.links {
-            let p1 = self.place(lp, frames);
-            for (k, (obstacle, p2)) in self.obstacles.iter().enumerate() {
-                consider(
-                    signed::<false>(&lp.part.geom, &p1, &obstacle.geom, p2, cutoff),
-                    lp.link,
-                    Body::Obstacle(k),
-                    &mut cutoff,
-                );
-            }
-        }
-        for &(i, j) in &self.self_pairs {
-            let (a, b) = (&self.links[i], &self.links[j]);
-            let (p1, p2) = (self.place(a, frames), self.place(b, frames));
-            consider(
-                signed::<false>(&a.part.geom, &p1, &b.part.geom, &p2, cutoff),
-                a.link,
-                Body::Link(b.link),
-                &mut cutoff,
-            );
-        }
+        });
         best
     }
 
@@ -534,8 +513,9 @@ impl CollisionModel {
     ) {
         debug_assert_eq!(frames.len(), chain.dof() + 1, "one frame per body");
         out.clear();
-        let mut push = |hit: Option<Hit>, link: usize, other: Body| {
-            if let Some(h) = hit.filter(|h| h.dist < influence) {
+        self.for_each_pair(frames, |g1, p1, g2, p2, link, other| {
+            if let Some(h) = signed::<true>(g1, p1, g2, p2, influence).filter(|h| h.dist < influence)
+            {
                 out.push(Contact {
                     link,
                     other,
@@ -544,25 +524,28 @@ impl CollisionModel {
                     normal: -Vector3::new(h.normal1.x, h.normal1.y, h.normal1.z),
                 });
             }
-        };
+        });
+    }
+
+    /// Calls `f` on every pair that is checked, placed at body poses
+    /// `frames`: each link part against each obstacle, then the self-collision
+    /// pairs; `f` gets both shapes and poses, the link and what it is paired
+    /// with.
+    fn for_each_pair(
+        &self,
+        frames: &[Isometry3<f64>],
+        mut f: impl FnMut(&Geom, &Placed, &Geom, &Placed, usize, Body),
+    ) {
         for lp in &self.links {
             let p1 = self.place(lp, frames);
             for (k, (obstacle, p2)) in self.obstacles.iter().enumerate() {
-                push(
-                    signed::<true>(&lp.part.geom, &p1, &obstacle.geom, p2, influence),
-                    lp.link,
-                    Body::Obstacle(k),
-                );
+                f(&lp.part.geom, &p1, &obstacle.geom, p2, lp.link, Body::Obstacle(k));
             }
         }
         for &(i, j) in &self.self_pairs {
             let (a, b) = (&self.links[i], &self.links[j]);
             let (p1, p2) = (self.place(a, frames), self.place(b, frames));
-            push(
-                signed::<true>(&a.part.geom, &p1, &b.part.geom, &p2, influence),
-                a.link,
-                Body::Link(b.link),
-            );
+            f(&a.part.geom, &p1, &b.part.geom, &p2, a.link, Body::Link(b.link));
         }
     }
 

@@ -1,10 +1,10 @@
 //! Evaluations: the paper's Table 1 ([`run_row`] over [`table_rows`]) and batch runs over scenes
 //! ([`batch`](crate::eval::run_scene)), with timing statistics.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Duration;
 
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
@@ -52,12 +52,9 @@ pub struct Row {
     pub trials: usize,
     /// Fraction of trials solved (0 … 1).
     pub success_rate: f64,
-    /// Mean time per solve, ms.
-    pub mean_ms: f64,
-    /// Median time per solve, ms.
-    pub median_ms: f64,
-    /// 95th percentile time per solve, ms.
-    pub p95_ms: f64,
+    /// Time per solve (`mean_ms`, `median_ms`, `p95_ms` in JSON).
+    #[serde(flatten)]
+    pub timing: Timing,
     /// The paper's success rate for this row (0 … 1), if it has one.
     pub paper_success_rate: Option<f64>,
     /// The paper's mean time, ms, if it has one.
@@ -148,10 +145,7 @@ pub fn for_each_trial(
     let mut chain = spec.chain.clone();
     for _ in 0..trials {
         if spec.random_limits {
-            let w: Vec<f64> = (0..chain.limitable_joints())
-                .map(|_| rng.random_range(0.2..=std::f64::consts::PI))
-                .collect();
-            chain.set_symmetric_limits(&w);
+            chain.draw_symmetric_limits(&mut rng);
         }
         let q = chain.random_config(&mut rng);
         let goal = Goal::reached_in_full(&chain, &q);
@@ -226,9 +220,7 @@ pub fn run_row(
         limits: spec.random_limits || spec.extra,
         trials,
         success_rate: solved as f64 / trials.max(1) as f64,
-        mean_ms: t.mean_ms,
-        median_ms: t.median_ms,
-        p95_ms: t.p95_ms,
+        timing: t,
         paper_success_rate: spec.paper.map(|p| p.0),
         paper_mean_ms: spec.paper.map(|p| p.1),
         extra: spec.extra,
@@ -241,40 +233,73 @@ pub fn run_row(
     })
 }
 
+/// A real arm: its name in the tables, its URDF's file name in a robots
+/// folder, and the base and tip links of its chain.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Arm {
+    /// Name in the tables (`ur10`, `panda`, …).
+    pub name: &'static str,
+    /// URDF file name.
+    pub file: &'static str,
+    /// Base link.
+    pub base: &'static str,
+    /// Tip link.
+    pub tip: &'static str,
+}
+
+impl Arm {
+    /// The arm of [`ARMS`] with this name.
+    pub fn named(name: &str) -> Option<Arm> {
+        ARMS.into_iter().find(|a| a.name == name)
+    }
+
+    /// Its chain from `dir`'s copy of its URDF.
+    pub fn load(&self, dir: &Path) -> crate::Result<Chain> {
+        Chain::from_urdf_file(dir.join(self.file), self.base, self.tip)
+    }
+}
+
+const fn arm(name: &'static str, file: &'static str, base: &'static str, tip: &'static str) -> Arm {
+    Arm {
+        name,
+        file,
+        base,
+        tip,
+    }
+}
+
+/// The free-space suite's twelve arms, in table order (the project's own
+/// `scenes/robots/` holds UR10, Panda and iiwa14; `../shared/robots` all).
+pub const ARMS: [Arm; 12] = [
+    arm("ur10", "ur10.urdf", "world", "ee_link"),
+    arm("ur5", "ur5.urdf", "world", "ee_link"),
+    arm("ur3", "ur3.urdf", "world", "ee_link"),
+    arm("panda", "panda.urdf", "panda_link0", "panda_link8"),
+    arm("iiwa14", "iiwa14.urdf", "base_link", "tool0"),
+    arm("iiwa7", "iiwa7.urdf", "lbr_iiwa_link_0", "lbr_iiwa_link_7"),
+    arm("jaco2", "kinova_jaco2.urdf", "base", "j2s6s200_end_effector"),
+    arm("irb140", "abb_irb140.urdf", "base_link", "tool0"),
+    arm("kr16", "kuka_kr16_2.urdf", "base_link", "tool0"),
+    arm("kr120", "kuka_kr120r2500pro.urdf", "base_link", "tool0"),
+    arm("kr210", "kuka_kr210l150.urdf", "base_link", "tool0"),
+    arm("puma560", "puma560.urdf", "link1", "link7"),
+];
+
 /// The free-space suite: the real URDFs of `robots_dir` (UR10, UR5, UR3,
 /// Panda, KUKA iiwa 14 and 7, Kinova Jaco2, ABB IRB 140, KUKA KR 16, KR 120,
 /// KR 210, PUMA 560) with their own limits; a note for each one not found.
 pub fn free_space_rows(robots_dir: &Path) -> crate::Result<(Vec<RowSpec>, Vec<String>)> {
-    const ROBOTS: [(&str, &str, &str, &str); 12] = [
-        ("ur10", "ur10.urdf", "world", "ee_link"),
-        ("ur5", "ur5.urdf", "world", "ee_link"),
-        ("ur3", "ur3.urdf", "world", "ee_link"),
-        ("panda", "panda.urdf", "panda_link0", "panda_link8"),
-        ("iiwa14", "iiwa14.urdf", "base_link", "tool0"),
-        ("iiwa7", "iiwa7.urdf", "lbr_iiwa_link_0", "lbr_iiwa_link_7"),
-        (
-            "jaco2",
-            "kinova_jaco2.urdf",
-            "base",
-            "j2s6s200_end_effector",
-        ),
-        ("irb140", "abb_irb140.urdf", "base_link", "tool0"),
-        ("kr16", "kuka_kr16_2.urdf", "base_link", "tool0"),
-        ("kr120", "kuka_kr120r2500pro.urdf", "base_link", "tool0"),
-        ("kr210", "kuka_kr210l150.urdf", "base_link", "tool0"),
-        ("puma560", "puma560.urdf", "link1", "link7"),
-    ];
     let mut rows = Vec::new();
     let mut notes = Vec::new();
-    for (name, file, base, tip) in ROBOTS {
-        let path = robots_dir.join(file);
+    for arm in ARMS {
+        let path = robots_dir.join(arm.file);
         if !path.exists() {
-            notes.push(format!("row {name} skipped: {} not found", path.display()));
+            notes.push(format!("row {} skipped: {} not found", arm.name, path.display()));
             continue;
         }
         rows.push(RowSpec {
-            robot: name.to_string(),
-            chain: Chain::from_urdf_file(&path, base, tip)?,
+            robot: arm.name.to_string(),
+            chain: arm.load(robots_dir)?,
             random_limits: false,
             paper: None,
             extra: true,
@@ -316,16 +341,13 @@ pub fn table_rows(
             });
         }
     }
-    let extras = [
-        ("panda", "panda.urdf", "panda_link0", "panda_link8"),
-        ("iiwa14", "iiwa14.urdf", "base_link", "tool0"),
-    ];
-    for (name, file, base, tip) in extras {
-        let path: Option<PathBuf> = robots_dir.map(|d| d.join(file)).filter(|p| p.exists());
-        match path {
-            Some(p) => rows.push(RowSpec {
+    for arm in ["panda", "iiwa14"].into_iter().filter_map(Arm::named) {
+        let (name, file) = (arm.name, arm.file);
+        let dir: Option<&Path> = robots_dir.filter(|d| d.join(file).exists());
+        match dir {
+            Some(d) => rows.push(RowSpec {
                 robot: name.to_string(),
-                chain: Chain::from_urdf_file(&p, base, tip)?,
+                chain: arm.load(d)?,
                 random_limits: false,
                 paper: None,
                 extra: true,
@@ -343,17 +365,14 @@ pub fn table_rows(
 
 /// Success and time of one pipeline configuration on a scene's goals.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
-pub struct StageResult {
+pub struct Summary {
     /// Fraction of goals solved (pose, limits and clearance checked).
     pub success_rate: f64,
     /// Fraction of goals whose answer is parry-verified clear.
     pub collision_free_rate: f64,
-    /// Mean time per goal, ms.
-    pub mean_ms: f64,
-    /// Median time per goal, ms.
-    pub median_ms: f64,
-    /// 95th percentile time per goal, ms.
-    pub p95_ms: f64,
+    /// Time per goal (`mean_ms`, `median_ms`, `p95_ms` in JSON).
+    #[serde(flatten)]
+    pub timing: Timing,
 }
 
 /// The contribution of each step: the Riemannian solve alone (one attempt),
@@ -361,11 +380,11 @@ pub struct StageResult {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct Ablation {
     /// Riemannian solve and recovery, one attempt.
-    pub edm_only: StageResult,
+    pub edm_only: Summary,
     /// Plus the QP polish, one attempt.
-    pub edm_polish: StageResult,
+    pub edm_polish: Summary,
     /// The pipeline as configured (polish and restarts).
-    pub default: StageResult,
+    pub default: Summary,
 }
 
 /// The outcome of a scene's goals.
@@ -381,12 +400,9 @@ pub struct SceneRun {
     pub success_rate: f64,
     /// Fraction whose answer is collision-free (parry).
     pub collision_free_rate: f64,
-    /// Mean time per goal, ms.
-    pub mean_ms: f64,
-    /// Median time per goal, ms.
-    pub median_ms: f64,
-    /// 95th percentile time per goal, ms.
-    pub p95_ms: f64,
+    /// Time per goal (`mean_ms`, `median_ms`, `p95_ms` in JSON).
+    #[serde(flatten)]
+    pub timing: Timing,
     /// Goals per status.
     pub statuses: std::collections::BTreeMap<String, usize>,
     /// Largest position error among solved goals, metres.
@@ -491,20 +507,17 @@ pub fn solve_all(solver: &Solver, goals: &[Goal], threads: usize) -> Vec<Solutio
     }
 }
 
-fn stage(sols: &[Solution]) -> StageResult {
+fn stage(sols: &[Solution]) -> Summary {
     let n = sols.len().max(1) as f64;
     let times: Vec<Duration> = sols.iter().map(|s| s.time).collect();
-    let t = Timing::of(&times);
-    StageResult {
+    Summary {
         success_rate: sols.iter().filter(|s| s.status == Status::Solved).count() as f64 / n,
         collision_free_rate: sols
             .iter()
             .filter(|s| !s.failures.collision && !matches!(s.status, Status::Unreachable { .. }))
             .count() as f64
             / n,
-        mean_ms: t.mean_ms,
-        median_ms: t.median_ms,
-        p95_ms: t.p95_ms,
+        timing: Timing::of(&times),
     }
 }
 
@@ -589,9 +602,7 @@ pub fn run_scene(
         goals: goals.len(),
         success_rate: main.success_rate,
         collision_free_rate: main.collision_free_rate,
-        mean_ms: main.mean_ms,
-        median_ms: main.median_ms,
-        p95_ms: main.p95_ms,
+        timing: main.timing,
         statuses,
         max_position_error: solved.iter().map(|s| s.position_error).fold(0.0, f64::max),
         max_orientation_error: solved

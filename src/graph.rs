@@ -44,30 +44,26 @@ pub struct Sphere {
 /// Settings of the point model.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GraphSettings {
-    /// Length ℓ between the two points on a joint axis, metres; `None` picks
-    /// the chain's reach divided by its number of joints.
+    /// Length ℓ between the two points on a joint axis, metres; `None` (the
+    /// default) picks the chain's reach divided by its number of joints.
     pub axis_length: Option<f64>,
-    /// Extra clearance added to every obstacle bound, metres.
+    /// Extra clearance added to every obstacle bound, metres (the solver adds
+    /// its margin). Default 0.
     pub margin: f64,
     /// Spacing of the points sampled along link capsules, as a fraction of the
-    /// smallest obstacle radius.
+    /// smallest obstacle radius. Default 0.5.
     pub sample_spacing: f64,
-    /// Weight of the joint-limit hinge terms relative to the known distances.
-    /// Light limit terms let the chain pass near its limits on the way and
-    /// still hold them at the solution (zero cost): 0.1 against 1 halved the
-    /// iterations of long limited chains and lifted planar-100 with limits
-    /// from 60 % to 98 % of goals. With a polish probe every iteration, 0.4
-    /// keeps planar-100 with limits at 100 % and does better on arms (UR10
-    /// with random limits 84.4 → 85.0 %, the Panda 85.1 → 86.6 %, one
-    /// attempt, 1000 trials).
+    /// Weight of the joint-limit hinge terms relative to the known distances:
+    /// light terms let the chain pass near its limits on the way and still
+    /// hold them at the solution (`docs/method.md` has the measurements).
+    /// Default 0.4.
     pub limit_weight: f64,
     /// Distance from the axis (model units) of the parent point of a
     /// revolute joint-limit bound where no existing point pair serves: a
     /// virtual point there, so every limit has the same lever. An existing
     /// pair serves only if the geometric mean of its two distances from the
     /// axis is at least this. `None` uses any existing pair, else the parent
-    /// point farthest from the axis. One unit against `None`: UR10 with
-    /// random limits 65 → 70 % of goals, Panda and iiwa within one goal.
+    /// point farthest from the axis. Default 1.
     pub limit_lever: Option<f64>,
     /// Skip the search for an existing point pair opposite at the middle of a
     /// joint's limits, so every revolute limit uses virtual points (a switch

@@ -10,13 +10,11 @@
 //! # Start here
 //!
 //! ```
-//! use edmik::{Chain, Config, Goal, Obstacle, Solver, Status};
-//! let chain = Chain::planar(4); // or Chain::from_urdf_file(path, base, tip)?
-//! let goal = Goal::Pose(chain.fk(&[0.4, -0.3, 0.8, 0.2]));
-//! let obstacles = [Obstacle::Sphere { center: [1.5, 1.5, 0.0].into(), radius: 0.2 }];
-//! let mut solver = Solver::with_obstacles(chain, &obstacles, Config::default())?;
-//! let solution = solver.solve(&goal);
-//! assert_eq!(solution.status, Status::Solved);
+//! use edmik::{Chain, Config, Goal, Solver, Status};
+//! let chain = Chain::from_urdf_file("scenes/robots/ur10.urdf", "world", "ee_link")?;
+//! let goal = Goal::pose([0.6, 0.2, 0.5], [1.0, 0.0, 0.0, 0.0])?; // position, quaternion x, y, z, w
+//! let mut solver = Solver::new(chain, Config::default())?; // among obstacles: Solver::with_obstacles
+//! assert_eq!(solver.solve(&goal).status, Status::Solved);
 //! # Ok::<(), edmik::Error>(())
 //! ```
 //!

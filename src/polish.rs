@@ -129,30 +129,33 @@ pub enum QpMode {
 /// Settings of [`Polisher::polish`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct PolishSettings {
-    /// Most trial steps (accepted or rejected) per call.
+    /// Most trial steps (accepted or rejected) per call. Default 20.
     pub max_steps: usize,
     /// Convergence: position error at most this many metres and orientation
-    /// error at most this many radians.
+    /// error at most this many radians. Default 1e-6.
     pub tolerance: f64,
     /// Initial Levenberg–Marquardt damping λ (m², as `JᵀJ`). λ then adapts
     /// to how well the linear model predicted each step (Nielsen's rule),
-    /// never below `1e-6 · damping`.
+    /// never below `1e-6 · damping`. Default 1e-6.
     pub damping: f64,
     /// Initial half-width δ of the box trust region on each Δθ_i (radians).
+    /// Default 0.2.
     pub trust_radius: f64,
     /// Contacts closer than this (metres) are linearised into constraints.
+    /// Default 0.05.
     pub influence: f64,
     /// Clearance (metres) a contact must keep; a step that takes the true
-    /// minimum distance below it (from at or above it) is rejected.
+    /// minimum distance below it (from at or above it) is rejected. Default
+    /// 0 (the solver sets its own margin).
     pub margin: f64,
-    /// When to call the QP solver.
+    /// When to call the QP solver. Default [`QpMode::Auto`].
     pub qp: QpMode,
     /// Stagnation: stop once `stall_steps` accepted steps in a row have
     /// together cut the weighted pose error by less than the fraction
     /// `stall_progress` (a configuration held at a joint limit or an
-    /// obstacle, away from the goal; 0 steps: never).
+    /// obstacle, away from the goal; 0 steps: never). Default 3.
     pub stall_steps: usize,
-    /// See `stall_steps`.
+    /// See `stall_steps`. Default 1e-3.
     pub stall_progress: f64,
 }
 

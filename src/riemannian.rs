@@ -49,38 +49,41 @@ pub enum Anchors {
 /// Settings of the trust-region solver.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TrustRegionSettings {
-    /// Stop when the cost is below this (model units⁴).
+    /// Stop when the cost is below this (model units⁴). Default 1e-12.
     pub cost_tolerance: f64,
-    /// Stop when the gradient norm is below this.
+    /// Stop when the gradient norm is below this. Default 1e-12.
     pub gradient_tolerance: f64,
-    /// Most outer iterations.
+    /// Most outer iterations. Default 500.
     pub max_iterations: usize,
     /// Most inner (conjugate-gradient) iterations per outer iteration.
+    /// Default 100.
     pub max_inner: usize,
-    /// Wall-clock budget for one solve.
+    /// Wall-clock budget for one solve. Default none.
     pub time_budget: Option<Duration>,
-    /// Initial trust-region radius (model units).
+    /// Initial trust-region radius (model units). Default 1.
     pub initial_radius: f64,
-    /// Largest trust-region radius.
+    /// Largest trust-region radius. Default 20.
     pub max_radius: f64,
     /// Smallest ratio of actual to predicted decrease at which a step is
-    /// taken.
+    /// taken. Default 0.1.
     pub accept_ratio: f64,
-    /// Factor on the radius after a poor step (ratio < 0.25).
+    /// Factor on the radius after a poor step (ratio < 0.25). Default 0.25.
     pub shrink: f64,
     /// Factor on the radius after a good step (ratio > 0.75) that reached the
-    /// boundary.
+    /// boundary. Default 2.
     pub expand: f64,
     /// Inner stopping rule: stop when ‖r‖ ≤ ‖r₀‖·min(‖r₀‖^θ, κ); this is κ.
+    /// Default 0.1.
     pub cg_kappa: f64,
-    /// The θ of the inner stopping rule.
+    /// The θ of the inner stopping rule. Default 1.
     pub cg_theta: f64,
     /// Preconditioner of the inner solver (fixed anchors only; the trust
-    /// region is then measured in the preconditioner's norm).
+    /// region is then measured in the preconditioner's norm). Default none.
     pub preconditioner: Preconditioner,
     /// Isotropic share of each block-Jacobi block: a point's block is its
     /// Gauss–Newton block plus this times its mean eigenvalue (keeps the
-    /// block positive definite where a point's edges are collinear).
+    /// block positive definite where a point's edges are collinear). Default
+    /// 1.
     pub preconditioner_shift: f64,
 }
 
@@ -934,7 +937,8 @@ pub fn solve(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::graph::{GoalKind, GraphSettings};
+    use crate::goal::GoalKind;
+    use crate::graph::GraphSettings;
     use crate::robot::Chain;
 
     /// Gradient and Hessian-vector product against central differences, with

@@ -466,6 +466,16 @@ impl Chain {
         }
     }
 
+    /// Draws random symmetric limits `±w`, each half-width `w` uniform in
+    /// [0.2, π] rad (the paper's protocol), on the joints
+    /// [`Chain::set_symmetric_limits`] limits.
+    pub fn draw_symmetric_limits(&mut self, rng: &mut impl Rng) {
+        let w: Vec<f64> = (0..self.limitable_joints())
+            .map(|_| rng.random_range(0.2..=std::f64::consts::PI))
+            .collect();
+        self.set_symmetric_limits(&w);
+    }
+
     /// Number of joints that [`Chain::set_symmetric_limits`] limits.
     pub fn limitable_joints(&self) -> usize {
         if self.kind == ChainKind::Spherical {

@@ -78,8 +78,8 @@ impl Solver {
             )
         };
         let chunk = if polish && probe > 0 { probe } else { budget };
-        let restarts = self.options.max_attempts > 1;
-        let give_up = restarts && !redundant(chain, goal);
+        let more_attempts = self.options.max_attempts > 1;
+        let give_up = more_attempts && !redundant(chain, goal);
         let mut total: Option<Report> = None;
         // Iterations and cost where the current stall window began.
         let mut mark = (0, f64::INFINITY);
@@ -100,8 +100,8 @@ impl Solver {
             // A window of iterations that hardly lowers the cost is a local
             // minimum: give the budget to the next start instead.
             let mut stalled = false;
-            if sum.iterations >= mark.0 + self.setup.config.tuning.stall_window.max(1) {
-                stalled = chunk < budget && restarts && report.cost > stall_ratio * mark.1;
+            if sum.iterations >= mark.0 + self.setup.config.tuning.stall_window {
+                stalled = chunk < budget && more_attempts && report.cost > stall_ratio * mark.1;
                 mark = (sum.iterations, report.cost);
             }
             let finished =
@@ -162,7 +162,7 @@ impl Solver {
                 && sum.iterations < budget;
             // An answer that only collides stays one there.
             let precise = a.failures.none() && polished.is_none_or(|p| p.converged);
-            if early && !precise && !(a.failures.collision_only() && restarts) {
+            if early && !precise && !(a.failures.collision_only() && more_attempts) {
                 tr.cost_tolerance = strict;
                 continue;
             }

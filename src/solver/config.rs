@@ -10,8 +10,8 @@
 //!
 //! Defaults: the library's [`Options::default`] makes up to 50 attempts with
 //! no wall-clock budget, so answers do not depend on the machine's speed;
-//! scene files and the command line make up to 50 attempts within 50 ms a
-//! goal (see [`SceneOptions`](crate::scene::SceneOptions)).
+//! scene files (and the command line running them) make up to 50 attempts
+//! within 50 ms a goal.
 
 use std::time::Duration;
 

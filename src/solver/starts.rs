@@ -57,7 +57,7 @@ impl Solver {
     /// orientation error. A few microseconds on a 7-joint arm; the joints
     /// beyond the fourth are not recomputed per candidate.
     ///
-    /// Among obstacles: the [neutral](Chain::neutral) configuration with the
+    /// Among obstacles: the [neutral](crate::Chain::neutral) configuration with the
     /// first joint turned to face the goal (there the first attempt from the
     /// closest candidate solved fewer goals on most bundled and reference
     /// scenes).

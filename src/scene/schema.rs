@@ -1,0 +1,552 @@
+//! The scene file's schema (TOML and JSON) and the checks of its values.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Isometry3, Point3, Quaternion, Translation3, Unit, UnitQuaternion, Vector3};
+use serde::Deserialize;
+
+use super::{RandomGoals, Scene, SceneOptions};
+use crate::error::{Error, Result};
+use crate::goal::Goal;
+use crate::obstacle::Obstacle;
+use crate::robot::{Chain, ChainKind, Collider, Shape};
+
+pub(super) fn scene_error(path: &str, message: String) -> Error {
+    Error::Scene {
+        path: path.to_string(),
+        message,
+    }
+}
+
+/// Parses JSON into `T`; an error names the field where it went wrong
+/// (`goals[0].position: invalid length 4, expected an array of length 3 at
+/// line 1 column 71`).
+pub(super) fn from_json<T: serde::de::DeserializeOwned>(text: &str) -> std::result::Result<T, String> {
+    let mut de = serde_json::Deserializer::from_str(text);
+    let value: T = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        if path == "." || path.is_empty() {
+            format!("invalid JSON: {inner}")
+        } else {
+            format!("invalid JSON: {path}: {inner}")
+        }
+    })?;
+    de.end().map_err(|e| format!("invalid JSON: {e}"))?;
+    Ok(value)
+}
+
+pub(super) fn read(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|e| Error::io(path, e))
+}
+
+/// The file being read, for error messages and value checks.
+pub(super) struct Ctx<'a>(pub(super) &'a str);
+
+impl Ctx<'_> {
+    pub(super) fn plain(&self, message: String) -> Error {
+        scene_error(self.0, message)
+    }
+
+    pub(super) fn field(&self, field: impl fmt::Display, message: impl fmt::Display) -> Error {
+        scene_error(self.0, format!("{field}: {message}"))
+    }
+
+    pub(super) fn finite(&self, field: impl fmt::Display, x: f64) -> Result<f64> {
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(self.field(field, format!("must be a finite number, got {x}")))
+        }
+    }
+
+    pub(super) fn positive(&self, field: impl fmt::Display, x: f64) -> Result<f64> {
+        if x.is_finite() && x > 0.0 {
+            Ok(x)
+        } else {
+            Err(self.field(field, format!("must be positive, got {x}")))
+        }
+    }
+
+    pub(super) fn vec3(&self, field: impl fmt::Display, v: [f64; 3]) -> Result<Vector3<f64>> {
+        if v.iter().all(|x| x.is_finite()) {
+            Ok(Vector3::from(v))
+        } else {
+            Err(self.field(field, format!("must be finite numbers, got {v:?}")))
+        }
+    }
+
+    pub(super) fn unit3(&self, field: impl fmt::Display, v: [f64; 3]) -> Result<Unit<Vector3<f64>>> {
+        let field = field.to_string();
+        let v = self.vec3(&field, v)?;
+        Unit::try_new(v, 1e-12)
+            .ok_or_else(|| self.field(field, "must be a non-zero vector, got [0, 0, 0]"))
+    }
+
+    /// `[x, y, z, w]`, normalised.
+    pub(super) fn quaternion(&self, field: impl fmt::Display, q: [f64; 4]) -> Result<UnitQuaternion<f64>> {
+        if !q.iter().all(|x| x.is_finite()) {
+            return Err(self.field(field, format!("must be finite numbers, got {q:?}")));
+        }
+        let [x, y, z, w] = q;
+        let q = Quaternion::new(w, x, y, z);
+        if q.norm() < 1e-12 {
+            return Err(self.field(
+                field,
+                "must be non-zero ([x, y, z, w], normalised when read)",
+            ));
+        }
+        Ok(UnitQuaternion::from_quaternion(q))
+    }
+
+    /// Roll, pitch, yaw about fixed x, y, z (URDF convention).
+    pub(super) fn rpy(&self, field: impl fmt::Display, rpy: [f64; 3]) -> Result<UnitQuaternion<f64>> {
+        let v = self.vec3(field, rpy)?;
+        Ok(UnitQuaternion::from_euler_angles(v.x, v.y, v.z))
+    }
+
+    /// An orientation from an optional `rpy` and an optional `quaternion`.
+    pub(super) fn orientation(
+        &self,
+        at: &str,
+        rpy: Option<[f64; 3]>,
+        quaternion: Option<[f64; 4]>,
+    ) -> Result<Option<UnitQuaternion<f64>>> {
+        match (rpy, quaternion) {
+            (Some(_), Some(_)) => Err(self.field(
+                at,
+                "both `quaternion` and `rpy` given: give one orientation",
+            )),
+            (Some(r), None) => self.rpy(format!("{at}.rpy"), r).map(Some),
+            (None, Some(q)) => self.quaternion(format!("{at}.quaternion"), q).map(Some),
+            (None, None) => Ok(None),
+        }
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawScene {
+    name: Option<String>,
+    description: Option<String>,
+    robot: RawRobot,
+    #[serde(default)]
+    obstacles: Vec<RawObstacle>,
+    #[serde(default)]
+    goals: Vec<RawGoal>,
+    random_goals: Option<RawRandomGoals>,
+    #[serde(default)]
+    options: RawOptions,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawRobot {
+    urdf: Option<String>,
+    base: Option<String>,
+    tip: Option<String>,
+    builtin: Option<String>,
+    #[serde(default)]
+    capsules: Vec<RawCapsule>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawCapsule {
+    link: String,
+    a: [f64; 3],
+    b: [f64; 3],
+    radius: f64,
+}
+
+/// A checked capsule: link name, end points, radius.
+pub(super) struct LinkCapsule {
+    link: String,
+    field: String,
+    collider: Collider,
+}
+
+impl RawCapsule {
+    pub(super) fn check(&self, ctx: &Ctx, at: &str) -> Result<LinkCapsule> {
+        let a = ctx.vec3(format!("{at}.a"), self.a)?;
+        let b = ctx.vec3(format!("{at}.b"), self.b)?;
+        let radius = ctx.positive(format!("{at}.radius"), self.radius)?;
+        Ok(LinkCapsule {
+            link: self.link.clone(),
+            field: format!("{at}.link"),
+            collider: Collider {
+                origin: Isometry3::identity(),
+                shape: Shape::Segment {
+                    a: a.into(),
+                    b: b.into(),
+                    radius,
+                },
+            },
+        })
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawObstacle {
+    shape: Option<String>,
+    center: Option<[f64; 3]>,
+    radius: Option<f64>,
+    size: Option<[f64; 3]>,
+    rpy: Option<[f64; 3]>,
+    quaternion: Option<[f64; 4]>,
+    a: Option<[f64; 3]>,
+    b: Option<[f64; 3]>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawGoal {
+    position: [f64; 3],
+    quaternion: Option<[f64; 4]>,
+    rpy: Option<[f64; 3]>,
+    heading: Option<f64>,
+    direction: Option<[f64; 3]>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawRandomGoals {
+    count: i64,
+    #[serde(default)]
+    seed: u64,
+}
+
+#[derive(Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawOptions {
+    margin: Option<f64>,
+    /// `restarts` is the older name.
+    #[serde(alias = "restarts")]
+    attempts: Option<i64>,
+    time_budget_ms: Option<f64>,
+    seed: Option<u64>,
+    self_collision: Option<bool>,
+}
+
+impl RawScene {
+    pub(super) fn build(self, ctx: &Ctx, base_dir: &Path) -> Result<Scene> {
+        let mut chain = self.robot.chain(ctx, base_dir)?;
+        let capsules = self
+            .robot
+            .capsules
+            .iter()
+            .enumerate()
+            .map(|(i, c)| c.check(ctx, &format!("robot.capsules[{i}]")))
+            .collect::<Result<Vec<_>>>()?;
+        apply_capsules(ctx, &mut chain, &capsules)?;
+        let obstacles = self
+            .obstacles
+            .iter()
+            .enumerate()
+            .map(|(i, o)| o.check(ctx, &format!("obstacles[{i}]")))
+            .collect::<Result<Vec<_>>>()?;
+        let goals = self
+            .goals
+            .iter()
+            .enumerate()
+            .map(|(i, g)| g.check(ctx, &format!("goals[{i}]"), chain.kind))
+            .collect::<Result<Vec<_>>>()?;
+        let random_goals = match self.random_goals {
+            None => None,
+            Some(r) if r.count >= 1 => Some(RandomGoals {
+                count: r.count as usize,
+                seed: r.seed,
+            }),
+            Some(r) => {
+                return Err(ctx.field(
+                    "random_goals.count",
+                    format!("must be at least 1, got {}", r.count),
+                ));
+            }
+        };
+        let options = self.options.check(ctx)?;
+        let name = self.name.unwrap_or_else(|| {
+            Path::new(ctx.0)
+                .file_stem()
+                .map_or_else(|| ctx.0.to_string(), |s| s.to_string_lossy().into_owned())
+        });
+        Ok(Scene {
+            path: PathBuf::from(ctx.0),
+            name,
+            description: self.description,
+            chain,
+            obstacles,
+            goals,
+            random_goals,
+            options,
+        })
+    }
+}
+
+impl RawRobot {
+    fn chain(&self, ctx: &Ctx, base_dir: &Path) -> Result<Chain> {
+        match (&self.builtin, &self.urdf) {
+            (Some(name), None) => {
+                if let Some(f) = [("base", &self.base), ("tip", &self.tip)]
+                    .iter()
+                    .find_map(|(f, v)| v.as_ref().map(|_| *f))
+                {
+                    return Err(ctx.field(
+                        format!("robot.{f}"),
+                        "only for a URDF robot: a built-in chain has its own base and tip",
+                    ));
+                }
+                Chain::builtin_by_name(name).map_err(|e| match e {
+                    Error::Invalid(m) => ctx.field("robot.builtin", m),
+                    other => other,
+                })
+            }
+            (None, Some(urdf)) => {
+                let missing = |f: &str| {
+                    ctx.field(
+                        format!("robot.{f}"),
+                        "missing: a URDF robot needs `base` and `tip` link names",
+                    )
+                };
+                let base = self.base.as_deref().ok_or_else(|| missing("base"))?;
+                let tip = self.tip.as_deref().ok_or_else(|| missing("tip"))?;
+                let file = base_dir.join(urdf);
+                if !file.is_file() {
+                    return Err(
+                        ctx.field("robot.urdf", format!("file `{}` not found", file.display()))
+                    );
+                }
+                load_chain(ctx, &file, base, tip, "robot.base", "robot.tip")
+            }
+            (Some(_), Some(_)) => {
+                Err(ctx.field("robot", "both `builtin` and `urdf` given: give one robot"))
+            }
+            (None, None) => Err(ctx.field(
+                "robot",
+                "no robot: give `urdf` (with `base` and `tip`) or `builtin`",
+            )),
+        }
+    }
+}
+
+/// Reads a chain, turning a missing base or tip link into a scene error that
+/// names the field.
+pub(super) fn load_chain(
+    ctx: &Ctx,
+    urdf: &Path,
+    base: &str,
+    tip: &str,
+    base_field: &str,
+    tip_field: &str,
+) -> Result<Chain> {
+    Chain::from_urdf_file(urdf, base, tip).map_err(|e| match e {
+        Error::MissingLink {
+            path,
+            link,
+            available,
+        } => ctx.field(
+            if link == base { base_field } else { tip_field },
+            format!("no link named `{link}` in {path} (links: {available})"),
+        ),
+        other => other,
+    })
+}
+
+/// Puts the capsules in place of the collision geometry of the links they
+/// name.
+pub(super) fn apply_capsules(ctx: &Ctx, chain: &mut Chain, capsules: &[LinkCapsule]) -> Result<()> {
+    let mut indices = Vec::with_capacity(capsules.len());
+    for c in capsules {
+        let i = chain.link_index(&c.link).ok_or_else(|| {
+            let names: Vec<&str> = chain.links.iter().map(|l| l.name.as_str()).collect();
+            ctx.field(
+                &c.field,
+                format!(
+                    "no link `{}` on the chain {} → {} (links: {})",
+                    c.link,
+                    chain.base_link,
+                    chain.tip_link,
+                    names.join(", ")
+                ),
+            )
+        })?;
+        indices.push(i);
+    }
+    for &i in &indices {
+        chain.links[i].colliders.clear();
+    }
+    for (c, &i) in capsules.iter().zip(&indices) {
+        chain.links[i].colliders.push(c.collider.clone());
+    }
+    Ok(())
+}
+
+impl RawObstacle {
+    fn check(&self, ctx: &Ctx, at: &str) -> Result<Obstacle> {
+        let shape = self.shape.as_deref().unwrap_or("sphere");
+        let fields: [(&str, bool); 7] = [
+            ("center", self.center.is_some()),
+            ("radius", self.radius.is_some()),
+            ("size", self.size.is_some()),
+            ("rpy", self.rpy.is_some()),
+            ("quaternion", self.quaternion.is_some()),
+            ("a", self.a.is_some()),
+            ("b", self.b.is_some()),
+        ];
+        let allowed: &[&str] = match shape {
+            "sphere" => &["center", "radius"],
+            "box" => &["center", "size", "rpy", "quaternion"],
+            "capsule" => &["a", "b", "radius"],
+            other => {
+                return Err(ctx.field(
+                    format!("{at}.shape"),
+                    format!("unknown shape `{other}` (expected sphere, box or capsule)"),
+                ));
+            }
+        };
+        if let Some((f, _)) = fields.iter().find(|(f, set)| *set && !allowed.contains(f)) {
+            return Err(ctx.field(
+                format!("{at}.{f}"),
+                format!(
+                    "not a field of a {shape} (a {shape} takes {})",
+                    allowed.join(", ")
+                ),
+            ));
+        }
+        let need = |f: &str| ctx.field(format!("{at}.{f}"), format!("missing: a {shape} needs it"));
+        let point = |f: &str, v: Option<[f64; 3]>| -> Result<Point3<f64>> {
+            let v = v.ok_or_else(|| need(f))?;
+            Ok(Point3::from(ctx.vec3(format!("{at}.{f}"), v)?))
+        };
+        let radius = || -> Result<f64> {
+            let r = self.radius.ok_or_else(|| need("radius"))?;
+            ctx.positive(format!("{at}.radius"), r)
+        };
+        Ok(match shape {
+            "sphere" => Obstacle::Sphere {
+                center: point("center", self.center)?,
+                radius: radius()?,
+            },
+            "box" => {
+                let center = point("center", self.center)?;
+                let size = self.size.ok_or_else(|| need("size"))?;
+                for (k, s) in size.iter().enumerate() {
+                    ctx.positive(format!("{at}.size[{k}]"), *s)?;
+                }
+                let rotation = ctx
+                    .orientation(at, self.rpy, self.quaternion)?
+                    .unwrap_or_else(UnitQuaternion::identity);
+                Obstacle::Box {
+                    center,
+                    half_extents: Vector3::from(size) * 0.5,
+                    rotation,
+                }
+            }
+            _ => Obstacle::Capsule {
+                a: point("a", self.a)?,
+                b: point("b", self.b)?,
+                radius: radius()?,
+            },
+        })
+    }
+}
+
+impl RawGoal {
+    fn check(&self, ctx: &Ctx, at: &str, kind: ChainKind) -> Result<Goal> {
+        let position = Point3::from(ctx.vec3(format!("{at}.position"), self.position)?);
+        let given: Vec<&str> = [
+            ("quaternion", self.quaternion.is_some()),
+            ("rpy", self.rpy.is_some()),
+            ("heading", self.heading.is_some()),
+            ("direction", self.direction.is_some()),
+        ]
+        .iter()
+        .filter(|(_, set)| *set)
+        .map(|(f, _)| *f)
+        .collect();
+        if given.len() > 1 {
+            return Err(ctx.field(
+                at,
+                format!(
+                    "both `{}` and `{}` given: give at most one orientation",
+                    given[0], given[1]
+                ),
+            ));
+        }
+        let wrong = |f: &str, want: &str| {
+            let robot = match kind {
+                ChainKind::Arm => "a URDF arm",
+                ChainKind::Planar => "a built-in planar chain",
+                ChainKind::Spherical => "a built-in spherical chain",
+            };
+            ctx.field(format!("{at}.{f}"), format!("not for {robot}: use {want}"))
+        };
+        let arm_orientation = "`quaternion` or `rpy`";
+        let goal = match (given.first().copied(), kind) {
+            (None, _) => Goal::Position(position),
+            (Some("heading"), ChainKind::Planar) => {
+                let h = ctx.finite(format!("{at}.heading"), self.heading.unwrap_or_default())?;
+                Goal::Pose(Isometry3::from_parts(
+                    Translation3::from(position.coords),
+                    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), h),
+                ))
+            }
+            (Some("direction"), ChainKind::Spherical) => Goal::Aim {
+                position,
+                direction: ctx.unit3(
+                    format!("{at}.direction"),
+                    self.direction.unwrap_or_default(),
+                )?,
+            },
+            (Some("quaternion" | "rpy"), ChainKind::Arm) => {
+                let rotation = ctx
+                    .orientation(at, self.rpy, self.quaternion)?
+                    .unwrap_or_else(UnitQuaternion::identity);
+                Goal::Pose(Isometry3::from_parts(
+                    Translation3::from(position.coords),
+                    rotation,
+                ))
+            }
+            (Some(f), ChainKind::Planar) => return Err(wrong(f, "`heading`")),
+            (Some(f), ChainKind::Spherical) => return Err(wrong(f, "`direction`")),
+            (Some(f), ChainKind::Arm) => return Err(wrong(f, arm_orientation)),
+        };
+        Ok(goal)
+    }
+}
+
+impl RawOptions {
+    fn check(&self, ctx: &Ctx) -> Result<SceneOptions> {
+        let d = SceneOptions::default();
+        let margin = match self.margin {
+            Some(m) if !(m.is_finite() && m >= 0.0) => {
+                return Err(ctx.field(
+                    "options.margin",
+                    format!("must be zero or positive, got {m}"),
+                ));
+            }
+            Some(m) => m,
+            None => d.margin,
+        };
+        let attempts = match self.attempts {
+            Some(r) if r < 1 => {
+                return Err(ctx.field("options.attempts", format!("must be at least 1, got {r}")));
+            }
+            Some(r) => r as usize,
+            None => d.attempts,
+        };
+        let time_budget_ms = match self.time_budget_ms {
+            Some(t) => ctx.positive("options.time_budget_ms", t)?,
+            None => d.time_budget_ms,
+        };
+        Ok(SceneOptions {
+            margin,
+            attempts,
+            time_budget_ms,
+            seed: self.seed.unwrap_or(d.seed),
+            self_collision: self.self_collision.unwrap_or(d.self_collision),
+        })
+    }
+}
