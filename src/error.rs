@@ -93,5 +93,14 @@ impl Error {
     }
 }
 
+/// The largest coordinate or length edmik takes, metres (robot geometry,
+/// obstacles, goals, margins). Beyond it the collision checks lose the
+/// precision a clearance needs (a 10¹⁰ m box already moves the answers) and
+/// eventually fail; no robot cell comes near it.
+pub const MAX_LENGTH: f64 = 1e6;
+
+/// The longest time budget edmik takes, milliseconds (about 11.6 days).
+pub const MAX_BUDGET_MS: f64 = 1e9;
+
 /// `Result` with edmik's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;

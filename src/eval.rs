@@ -308,6 +308,28 @@ pub fn free_space_rows(robots_dir: &Path) -> crate::Result<(Vec<RowSpec>, Vec<St
     Ok((rows, notes))
 }
 
+/// The paper's rows: its four built-in chains and the UR10.
+const PAPER_ROWS: [&str; 5] = [
+    "planar-10",
+    "planar-100",
+    "spherical-10",
+    "spherical-100",
+    "ur10",
+];
+
+/// The paper suite's extra rows: real arms of [`ARMS`] with their own limits.
+const PAPER_EXTRAS: [&str; 2] = ["panda", "iiwa14"];
+
+/// The names `--rows` takes: the paper suite's robots (its five chains and
+/// the extra Panda and iiwa14), or the free-space suite's arms.
+pub fn row_names(free_space: bool) -> Vec<&'static str> {
+    if free_space {
+        ARMS.iter().map(|a| a.name).collect()
+    } else {
+        PAPER_ROWS.into_iter().chain(PAPER_EXTRAS).collect()
+    }
+}
+
 /// The rows of the table: the paper's ten, then the extra rows whose URDFs
 /// are found in `robots_dir` (a note for each one that is not).
 pub fn table_rows(
@@ -316,15 +338,11 @@ pub fn table_rows(
 ) -> crate::Result<(Vec<RowSpec>, Vec<String>)> {
     let mut rows = Vec::new();
     let mut notes = Vec::new();
-    let ur10 = Chain::from_urdf_file(ur10, "world", "ee_link")?;
-    let paper: [(&str, Chain); 5] = [
-        ("planar-10", Chain::planar(10)),
-        ("planar-100", Chain::planar(100)),
-        ("spherical-10", Chain::spherical(10)),
-        ("spherical-100", Chain::spherical(100)),
-        ("ur10", ur10),
-    ];
-    for (name, chain) in paper {
+    for name in PAPER_ROWS {
+        let chain = match Arm::named(name) {
+            Some(arm) => Chain::from_urdf_file(ur10, arm.base, arm.tip)?,
+            None => Chain::builtin_by_name(name)?,
+        };
         for limits in [false, true] {
             let mut chain = chain.clone();
             if !limits {
@@ -341,7 +359,7 @@ pub fn table_rows(
             });
         }
     }
-    for arm in ["panda", "iiwa14"].into_iter().filter_map(Arm::named) {
+    for arm in PAPER_EXTRAS.into_iter().filter_map(Arm::named) {
         let (name, file) = (arm.name, arm.file);
         let dir: Option<&Path> = robots_dir.filter(|d| d.join(file).exists());
         match dir {

@@ -3,6 +3,8 @@
 
 use nalgebra::{Point3, UnitQuaternion, Vector3};
 
+use crate::error::{Error, MAX_LENGTH, Result};
+
 /// An obstacle in the base link's frame (metres). Spheres enter the distance
 /// model as they are; boxes and capsules are covered by spheres there and
 /// checked exactly by parry.
@@ -72,6 +74,62 @@ impl Obstacle {
                 rotation,
             } => cover_box(center, half_extents, rotation, max_radius),
             Obstacle::Capsule { a, b, radius } => cover_capsule(a, b, *radius, max_radius),
+        }
+    }
+}
+
+impl Obstacle {
+    /// Checks the obstacle's numbers: finite, coordinates within
+    /// ±[`MAX_LENGTH`], radii and side lengths positive and at most
+    /// `MAX_LENGTH`. The error names `what` (e.g. `obstacles[2]`) and the
+    /// field.
+    pub fn validate(&self, what: &str) -> Result<()> {
+        let point = |field: &str, p: &Point3<f64>| {
+            if p.iter().all(|x| x.is_finite() && x.abs() <= MAX_LENGTH) {
+                Ok(())
+            } else {
+                Err(Error::Invalid(format!(
+                    "{what}.{field}: coordinates must be finite and within ±{MAX_LENGTH} m, got [{}, {}, {}]",
+                    p.x, p.y, p.z
+                )))
+            }
+        };
+        let length = |field: &str, x: f64| {
+            if x.is_finite() && x > 0.0 && x <= MAX_LENGTH {
+                Ok(())
+            } else {
+                Err(Error::Invalid(format!(
+                    "{what}.{field}: must be positive and at most {MAX_LENGTH} m, got {x}"
+                )))
+            }
+        };
+        match self {
+            Obstacle::Sphere { center, radius } => {
+                point("center", center)?;
+                length("radius", *radius)
+            }
+            Obstacle::Box {
+                center,
+                half_extents,
+                rotation,
+            } => {
+                point("center", center)?;
+                for (k, h) in half_extents.iter().enumerate() {
+                    length(&format!("half_extents[{k}]"), *h)?;
+                }
+                if rotation.coords.iter().all(|x| x.is_finite()) {
+                    Ok(())
+                } else {
+                    Err(Error::Invalid(format!(
+                        "{what}.rotation: must be finite"
+                    )))
+                }
+            }
+            Obstacle::Capsule { a, b, radius } => {
+                point("a", a)?;
+                point("b", b)?;
+                length("radius", *radius)
+            }
         }
     }
 }

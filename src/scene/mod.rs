@@ -255,8 +255,7 @@ impl Scene {
     ) -> Result<Scene> {
         let ctx = Ctx(path_for_messages);
         let raw: RawScene = match format {
-            SceneFormat::Toml => toml::from_str(text)
-                .map_err(|e| ctx.plain(format!("invalid TOML: {}", e.to_string().trim_end())))?,
+            SceneFormat::Toml => schema::from_toml(text).map_err(|e| ctx.plain(e))?,
             SceneFormat::Json => {
                 schema::from_json(text).map_err(|e| ctx.plain(e))?
             }

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::Point3;
 use serde::Deserialize;
 
-use super::schema::{Ctx, RawCapsule, apply_capsules, from_json, load_chain, read};
+use super::schema::{Ctx, RawCapsule, exact, apply_capsules, from_json, load_chain, read};
 use super::{RandomGoals, Scene, SceneOptions};
 use crate::error::Result;
 use crate::obstacle::Obstacle;
@@ -85,7 +85,7 @@ pub fn load_reference(path: &Path, robots_dir: Option<&Path>) -> Result<Vec<Scen
             let f = |name: &str| at(&format!("spheres[{i}].{name}"));
             obstacles.push(Obstacle::Sphere {
                 center: Point3::from(ctx.vec3(f("center"), s.center)?),
-                radius: ctx.positive(f("radius"), s.radius)?,
+                radius: ctx.length(f("radius"), s.radius)?,
             });
         }
         let capsules = entry
@@ -136,6 +136,7 @@ struct RefEntry {
 
 #[derive(Deserialize)]
 struct RefSphere {
+    #[serde(deserialize_with = "exact")]
     center: [f64; 3],
     radius: f64,
 }

@@ -7,7 +7,7 @@ use nalgebra::{Isometry3, Point3, Quaternion, Translation3, Unit, UnitQuaternion
 use serde::Deserialize;
 
 use super::{RandomGoals, Scene, SceneOptions};
-use crate::error::{Error, Result};
+use crate::error::{Error, MAX_BUDGET_MS, MAX_LENGTH, Result};
 use crate::goal::Goal;
 use crate::obstacle::Obstacle;
 use crate::robot::{Chain, ChainKind, Collider, Shape};
@@ -35,6 +35,22 @@ pub(super) fn from_json<T: serde::de::DeserializeOwned>(text: &str) -> std::resu
     })?;
     de.end().map_err(|e| format!("invalid JSON: {e}"))?;
     Ok(value)
+}
+
+/// Parses TOML into `T`; an error names the field where it went wrong and
+/// shows the line.
+pub(super) fn from_toml<T: serde::de::DeserializeOwned>(text: &str) -> std::result::Result<T, String> {
+    let invalid = |e: toml::de::Error| format!("invalid TOML: {}", e.to_string().trim_end());
+    let de = toml::Deserializer::parse(text).map_err(invalid)?;
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = invalid(e.into_inner());
+        if path == "." || path.is_empty() {
+            inner
+        } else {
+            format!("{path}: {inner}")
+        }
+    })
 }
 
 pub(super) fn read(path: &Path) -> Result<String> {
@@ -70,10 +86,25 @@ impl Ctx<'_> {
     }
 
     pub(super) fn vec3(&self, field: impl fmt::Display, v: [f64; 3]) -> Result<Vector3<f64>> {
-        if v.iter().all(|x| x.is_finite()) {
+        if v.iter().all(|x| x.is_finite() && x.abs() <= MAX_LENGTH) {
             Ok(Vector3::from(v))
         } else {
-            Err(self.field(field, format!("must be finite numbers, got {v:?}")))
+            Err(self.field(
+                field,
+                format!("must be finite numbers within ±{MAX_LENGTH}, got {v:?}"),
+            ))
+        }
+    }
+
+    /// A length: positive, at most [`MAX_LENGTH`] metres.
+    pub(super) fn length(&self, field: impl fmt::Display, x: f64) -> Result<f64> {
+        if x.is_finite() && x > 0.0 && x <= MAX_LENGTH {
+            Ok(x)
+        } else {
+            Err(self.field(
+                field,
+                format!("must be positive and at most {MAX_LENGTH} m, got {x}"),
+            ))
         }
     }
 
@@ -125,6 +156,58 @@ impl Ctx<'_> {
     }
 }
 
+/// Exactly `N` numbers: a longer or shorter array is an error (serde's own
+/// arrays let some formats drop extra elements silently).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Exact<const N: usize>(pub(super) [f64; N]);
+
+impl<'de, const N: usize> Deserialize<'de> for Exact<N> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct Visitor<const N: usize>;
+        impl<'de, const N: usize> serde::de::Visitor<'de> for Visitor<N> {
+            type Value = Exact<N>;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                write!(f, "an array of {N} numbers")
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> std::result::Result<Exact<N>, A::Error> {
+                let mut out = [0.0; N];
+                let mut n = 0;
+                while let Some(x) = seq.next_element::<f64>()? {
+                    if n < N {
+                        out[n] = x;
+                    }
+                    n += 1;
+                }
+                if n == N {
+                    Ok(Exact(out))
+                } else {
+                    Err(serde::de::Error::custom(format!(
+                        "expected an array of {N} numbers, got {n}"
+                    )))
+                }
+            }
+        }
+        d.deserialize_seq(Visitor::<N>)
+    }
+}
+
+/// Deserializes exactly `N` numbers.
+pub(super) fn exact<'de, D: serde::Deserializer<'de>, const N: usize>(
+    d: D,
+) -> std::result::Result<[f64; N], D::Error> {
+    Exact::<N>::deserialize(d).map(|e| e.0)
+}
+
+/// Deserializes an optional array of exactly `N` numbers.
+pub(super) fn exact_opt<'de, D: serde::Deserializer<'de>, const N: usize>(
+    d: D,
+) -> std::result::Result<Option<[f64; N]>, D::Error> {
+    Option::<Exact<N>>::deserialize(d).map(|e| e.map(|e| e.0))
+}
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawScene {
@@ -155,7 +238,9 @@ struct RawRobot {
 #[serde(deny_unknown_fields)]
 pub(super) struct RawCapsule {
     link: String,
+    #[serde(deserialize_with = "exact")]
     a: [f64; 3],
+    #[serde(deserialize_with = "exact")]
     b: [f64; 3],
     radius: f64,
 }
@@ -171,7 +256,7 @@ impl RawCapsule {
     pub(super) fn check(&self, ctx: &Ctx, at: &str) -> Result<LinkCapsule> {
         let a = ctx.vec3(format!("{at}.a"), self.a)?;
         let b = ctx.vec3(format!("{at}.b"), self.b)?;
-        let radius = ctx.positive(format!("{at}.radius"), self.radius)?;
+        let radius = ctx.length(format!("{at}.radius"), self.radius)?;
         Ok(LinkCapsule {
             link: self.link.clone(),
             field: format!("{at}.link"),
@@ -191,22 +276,32 @@ impl RawCapsule {
 #[serde(deny_unknown_fields)]
 struct RawObstacle {
     shape: Option<String>,
+    #[serde(default, deserialize_with = "exact_opt")]
     center: Option<[f64; 3]>,
     radius: Option<f64>,
+    #[serde(default, deserialize_with = "exact_opt")]
     size: Option<[f64; 3]>,
+    #[serde(default, deserialize_with = "exact_opt")]
     rpy: Option<[f64; 3]>,
+    #[serde(default, deserialize_with = "exact_opt")]
     quaternion: Option<[f64; 4]>,
+    #[serde(default, deserialize_with = "exact_opt")]
     a: Option<[f64; 3]>,
+    #[serde(default, deserialize_with = "exact_opt")]
     b: Option<[f64; 3]>,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawGoal {
+    #[serde(deserialize_with = "exact")]
     position: [f64; 3],
+    #[serde(default, deserialize_with = "exact_opt")]
     quaternion: Option<[f64; 4]>,
+    #[serde(default, deserialize_with = "exact_opt")]
     rpy: Option<[f64; 3]>,
     heading: Option<f64>,
+    #[serde(default, deserialize_with = "exact_opt")]
     direction: Option<[f64; 3]>,
 }
 
@@ -422,7 +517,7 @@ impl RawObstacle {
         };
         let radius = || -> Result<f64> {
             let r = self.radius.ok_or_else(|| need("radius"))?;
-            ctx.positive(format!("{at}.radius"), r)
+            ctx.length(format!("{at}.radius"), r)
         };
         Ok(match shape {
             "sphere" => Obstacle::Sphere {
@@ -433,7 +528,7 @@ impl RawObstacle {
                 let center = point("center", self.center)?;
                 let size = self.size.ok_or_else(|| need("size"))?;
                 for (k, s) in size.iter().enumerate() {
-                    ctx.positive(format!("{at}.size[{k}]"), *s)?;
+                    ctx.length(format!("{at}.size[{k}]"), *s)?;
                 }
                 let rotation = ctx
                     .orientation(at, self.rpy, self.quaternion)?
@@ -521,10 +616,10 @@ impl RawOptions {
     fn check(&self, ctx: &Ctx) -> Result<SceneOptions> {
         let d = SceneOptions::default();
         let margin = match self.margin {
-            Some(m) if !(m.is_finite() && m >= 0.0) => {
+            Some(m) if !(m.is_finite() && (0.0..=MAX_LENGTH).contains(&m)) => {
                 return Err(ctx.field(
                     "options.margin",
-                    format!("must be zero or positive, got {m}"),
+                    format!("must be zero or positive and at most {MAX_LENGTH} m, got {m}"),
                 ));
             }
             Some(m) => m,
@@ -538,6 +633,12 @@ impl RawOptions {
             None => d.attempts,
         };
         let time_budget_ms = match self.time_budget_ms {
+            Some(t) if t > MAX_BUDGET_MS => {
+                return Err(ctx.field(
+                    "options.time_budget_ms",
+                    format!("must be at most {MAX_BUDGET_MS} ms, got {t}"),
+                ));
+            }
             Some(t) => ctx.positive("options.time_budget_ms", t)?,
             None => d.time_budget_ms,
         };

@@ -20,7 +20,7 @@ pub use crate::polish::{PolishSettings, QpMode};
 pub use crate::riemannian::{Anchors, Preconditioner, TrustRegionSettings};
 
 use crate::collision::CollisionSettings;
-use crate::error::{Error, Result};
+use crate::error::{Error, MAX_LENGTH, Result};
 
 /// What a solver is built with: fixed for its life.
 #[derive(Clone, Debug, PartialEq)]
@@ -83,6 +83,9 @@ impl Config {
     /// Checks every value; the error names the field.
     pub fn validate(&self) -> Result<()> {
         non_negative("config.margin", self.margin)?;
+        if self.margin > MAX_LENGTH {
+            return Err(invalid("config.margin", self.margin, "at most 1e6 m"));
+        }
         positive("config.fallback_link_radius", self.fallback_link_radius)?;
         self.tuning.validate()
     }

@@ -148,13 +148,17 @@ impl Solver {
     /// A solver for `chain` among `obstacles` (base frame). Links without
     /// usable collision geometry get a capsule (see
     /// [`collision::resolve_colliders`]); [`Solver::warnings`] names them.
-    /// An error where `config` does not [validate](Config::validate).
+    /// An error where `config` does not [validate](Config::validate) or an
+    /// obstacle does not [validate](Obstacle::validate).
     pub fn with_obstacles(
         mut chain: Chain,
         obstacles: &[Obstacle],
         config: Config,
     ) -> Result<Solver> {
         config.validate()?;
+        for (i, o) in obstacles.iter().enumerate() {
+            o.validate(&format!("obstacles[{i}]"))?;
+        }
         let n = chain.dof();
         let tuning = &config.tuning;
         let collision_settings = config.collision();

@@ -33,7 +33,7 @@ pub(crate) enum Command {
 #[derive(clap::Args)]
 pub(crate) struct TableArgs {
     /// Trials per row.
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, default_value_t = 1000, value_parser = at_least_one)]
     pub(crate) trials: usize,
     /// Seed of the random limits and goals.
     #[arg(long, default_value_t = 0)]
@@ -67,7 +67,7 @@ pub(crate) struct TableArgs {
     pub(crate) json: bool,
 }
 
-#[derive(Clone, Copy, clap::ValueEnum)]
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub(crate) enum Suite {
     Paper,
     FreeSpace,
@@ -238,10 +238,12 @@ pub(crate) struct BatchArgs {
 /// Milliseconds ≥ 0 that fit a [`Duration`](std::time::Duration), for
 /// `--time-budget-ms`.
 pub(crate) fn budget_ms(text: &str) -> Result<std::time::Duration, String> {
+    let max = edmik::error::MAX_BUDGET_MS;
     text.parse::<f64>()
         .ok()
-        .and_then(|ms| std::time::Duration::try_from_secs_f64(ms / 1e3).ok())
-        .ok_or_else(|| format!("expected milliseconds between 0 and 1e21, got {text:?}"))
+        .filter(|ms| (0.0..=max).contains(ms))
+        .map(|ms| std::time::Duration::from_secs_f64(ms / 1e3))
+        .ok_or_else(|| format!("expected milliseconds between 0 and {max}, got {text:?}"))
 }
 
 /// A finite number > 0, for `--limit-weight`.

@@ -18,7 +18,11 @@ pub(crate) fn table(a: TableArgs) -> edmik::Result<ExitCode> {
             if a.pipeline.attempts.is_none() {
                 options.max_attempts = 1;
             }
-            eval::table_rows(&a.ur10, Some(a.robots.as_path()))?
+            eval::table_rows(&a.ur10, Some(a.robots.as_path())).map_err(|e| {
+                edmik::Error::Invalid(format!(
+                    "{e} (the paper rows' UR10: run from the edmik checkout, or give --ur10 PATH)"
+                ))
+            })?
         }
         Suite::FreeSpace => {
             // A success here is precise: pose error at most polish's tolerance.
@@ -32,14 +36,27 @@ pub(crate) fn table(a: TableArgs) -> edmik::Result<ExitCode> {
         (Some(StartArg::Default), _) | (None, Suite::FreeSpace) => eval::Start::Default,
     };
     if !a.rows.is_empty() {
+        let known = eval::row_names(a.suite == Suite::FreeSpace);
+        if let Some(bad) = a.rows.iter().find(|r| !known.contains(&r.as_str())) {
+            return Err(edmik::Error::Invalid(format!(
+                "--rows: no row named {bad:?} in this suite (rows: {})",
+                known.join(", ")
+            )));
+        }
         specs.retain(|s| a.rows.iter().any(|r| r == &s.robot));
+        if specs.is_empty() {
+            return Err(edmik::Error::Invalid(format!(
+                "--rows: none of {} can run here (see the notes above)",
+                a.rows.join(", ")
+            )));
+        }
     }
     for n in &notes {
         eprintln!("note: {n}");
     }
     let mut rows: Vec<Row> = Vec::new();
     if !a.json {
-        println!(
+        outln!(
             "{:<16} {:>7} {:>9} {:>9} {:>9} {:>9} {:>9} {:>8} {:>9} {:>8} {:>10}",
             "robot",
             "trials",
@@ -69,7 +86,7 @@ pub(crate) fn table(a: TableArgs) -> edmik::Result<ExitCode> {
                 if spec.random_limits { "*" } else { "" },
                 if row.extra { " (extra)" } else { "" }
             );
-            println!(
+            outln!(
                 "{:<16} {:>7} {:>9} {:>9} {:>9.3} {:>9.3} {:>9.3} {:>8} {:>9} {:>8.2} {:>10.1e}",
                 name,
                 row.trials,
@@ -89,10 +106,10 @@ pub(crate) fn table(a: TableArgs) -> edmik::Result<ExitCode> {
     if a.json {
         print::json(&eval::TableReport { rows, notes });
     } else {
-        println!(
+        outln!(
             "* random symmetric joint limits (≥ 0.2 rad about 0); (extra) = the robot's own URDF limits"
         );
-        println!(
+        outln!(
             "first attempts start from {}",
             match start {
                 eval::Start::Zero => "the zero configuration (clamped into the limits)",
@@ -173,17 +190,17 @@ fn solve_scenes(path: &Path, a: &SolveArgs) -> edmik::Result<ExitCode> {
             scene.goals.clone()
         };
         if !a.json {
-            println!(
+            outln!(
                 "scene {} ({}): {} goal(s)",
                 scene.name,
                 scene.chain.name,
                 goals.len()
             );
             for w in solver.warnings() {
-                println!("  warning: {w}");
+                outln!("  warning: {w}");
             }
             if goals.is_empty() {
-                println!(
+                outln!(
                     "  no goals: no collision-free configuration found to draw random goals from"
                 );
             }
@@ -231,7 +248,7 @@ pub(crate) fn batch(a: BatchArgs) -> edmik::Result<ExitCode> {
     let mut runs = Vec::new();
     let mut errors = Vec::new();
     if !a.json {
-        println!(
+        outln!(
             "{:<28} {:<14} {:>5} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}",
             "scene",
             "robot",
@@ -277,7 +294,7 @@ pub(crate) fn batch(a: BatchArgs) -> edmik::Result<ExitCode> {
                         let ab = |f: fn(&eval::Ablation) -> f64| {
                             run.ablation.as_ref().map_or("-".to_string(), |x| print::pct(f(x)))
                         };
-                        println!(
+                        outln!(
                             "{:<28} {:<14} {:>5} {:>8} {:>8} {:>8.3} {:>8.3} {:>8.3} {:>8} {:>8}",
                             run.scene,
                             run.robot,
@@ -291,7 +308,7 @@ pub(crate) fn batch(a: BatchArgs) -> edmik::Result<ExitCode> {
                             ab(|x| x.edm_polish.success_rate),
                         );
                         for w in &run.warnings {
-                            println!("    warning: {w}");
+                            outln!("    warning: {w}");
                         }
                     }
                     runs.push(run);
@@ -301,7 +318,7 @@ pub(crate) fn batch(a: BatchArgs) -> edmik::Result<ExitCode> {
                     if a.json {
                         eprintln!("edmik: {msg}");
                     } else {
-                        println!("{:<28} {:<14} error: {e}", scene.name, scene.chain.name);
+                        outln!("{:<28} {:<14} error: {e}", scene.name, scene.chain.name);
                     }
                     errors.push(eval::SceneError {
                         scene: scene.name.clone(),

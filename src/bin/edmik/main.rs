@@ -1,5 +1,13 @@
 //! The `edmik` command line: `table`, `solve`, `batch` (each with `--json`).
 
+/// `println!` through [`print::line`]: a closed pipe ends the program
+/// quietly instead of panicking.
+macro_rules! outln {
+    ($($t:tt)*) => {
+        $crate::print::line(format_args!($($t)*))
+    };
+}
+
 mod args;
 mod commands;
 mod print;

@@ -16,10 +16,25 @@ pub(crate) struct Scenes {
     pub(crate) scenes: Vec<SceneAnswers>,
 }
 
+/// Prints one line to standard output. Where the reader has gone (a closed
+/// pipe, as with `| head`), the program ends quietly with status 0; any
+/// other write error ends it with a message and status 2.
+pub(crate) fn line(args: std::fmt::Arguments) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = out.write_fmt(args).and_then(|()| out.write_all(b"\n")) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("edmik: cannot write to standard output: {e}");
+        std::process::exit(2);
+    }
+}
+
 /// Prints `value` as one line of JSON.
 pub(crate) fn json(value: &impl Serialize) {
     match serde_json::to_string(value) {
-        Ok(text) => println!("{text}"),
+        Ok(text) => line(format_args!("{text}")),
         Err(e) => eprintln!("edmik: cannot write JSON: {e}"),
     }
 }
@@ -32,26 +47,26 @@ pub(crate) fn pct(x: f64) -> String {
 /// Prints one goal's answer as text.
 pub(crate) fn solution(solver: &Solver, label: &str, sol: &Solution) {
     let chain = solver.chain();
-    println!("{label}: {}", sol.status.as_str());
+    outln!("{label}: {}", sol.status.as_str());
     if let edmik::Status::Unreachable { excess } = sol.status {
-        println!("  the goal lies {excess:.4} m beyond the chain's reach");
+        outln!("  the goal lies {excess:.4} m beyond the chain's reach");
         return;
     }
     for (j, q) in chain.joints.iter().zip(&sol.q) {
-        println!("  {:<24} {:>+10.6} rad", j.name, q);
+        outln!("  {:<24} {:>+10.6} rad", j.name, q);
     }
-    println!(
+    outln!(
         "  position error {:.3e} m, orientation error {:.3e} rad",
         sol.position_error, sol.orientation_error
     );
     if let Some(c) = sol.clearance {
-        println!(
+        outln!(
             "  min clearance {:+.4} m ({})",
             c.distance,
             solver.describe(&c)
         );
     }
-    println!(
+    outln!(
         "  {} attempt(s){}, {} iterations, {:.3} ms",
         sol.attempts,
         if sol.warm {
@@ -64,6 +79,6 @@ pub(crate) fn solution(solver: &Solver, label: &str, sol: &Solution) {
     );
     let f = sol.failures.names();
     if !f.is_empty() {
-        println!("  failed: {}", f.join(", "));
+        outln!("  failed: {}", f.join(", "));
     }
 }
