@@ -2,13 +2,14 @@
 //! again here, independently, by forward kinematics, the joint limits and
 //! parry; outcomes are statuses; answers are deterministic.
 
+mod common;
+
 use std::path::PathBuf;
 
+use edmik::collision::{CollisionModel, CollisionSettings};
 use edmik::eval::{self, goal_seed, solve_all};
 use edmik::nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
-use edmik::{
-    Chain, CollisionModel, CollisionSettings, Goal, Obstacle, Scene, Settings, Solver, Status,
-};
+use edmik::{Chain, Config, Goal, Obstacle, Options, Scene, Solver, Status};
 
 fn bundled() -> Vec<PathBuf> {
     let mut files: Vec<PathBuf> = std::fs::read_dir("scenes")
@@ -18,6 +19,21 @@ fn bundled() -> Vec<PathBuf> {
         .collect();
     files.sort();
     files
+}
+
+/// The config and options `scene` asks for, without its clock: attempts
+/// only, so that the outcome does not depend on the machine's load.
+fn pipeline(scene: &Scene) -> (Config, Options) {
+    let no_clock = eval::Overrides {
+        time_budget: Some(None),
+        ..eval::Overrides::default()
+    };
+    eval::scene_pipeline(scene, (&Config::default(), &Options::default()), &no_clock)
+}
+
+/// A solver for `scene`'s robot among its obstacles.
+fn solver_for(scene: &Scene, (config, options): (Config, Options)) -> Solver {
+    common::solver_among(scene.chain.clone(), &scene.obstacles, config, options)
 }
 
 /// Checks a solution independently of the solver's own verdict.
@@ -56,13 +72,10 @@ fn explicit_goals_of_bundled_scenes_are_solved_or_provably_unreachable() {
             continue;
         }
         // Attempts only, no clock: the outcome must not depend on the load.
-        let mut settings =
-            eval::scene_settings(&scene, &Settings::default(), &eval::Overrides::default());
-        settings.time_budget = None;
-        let solver = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, settings);
+        let solver = solver_for(&scene, pipeline(&scene));
         let sols = solve_all(&solver, &scene.goals, 1);
         for (goal, sol) in scene.goals.iter().zip(&sols) {
-            let excess = edmik::ik::unreachable_by(solver.chain(), goal);
+            let excess = edmik::solver::unreachable_by(solver.chain(), goal);
             if excess > 0.0 {
                 assert_eq!(sol.status, Status::Unreachable { excess }, "{}", scene.name);
                 continue;
@@ -87,10 +100,7 @@ fn random_goals_of_bundled_scenes_are_solved_and_verified() {
         let Some(rg) = scene.random_goals else {
             continue;
         };
-        let mut settings =
-            eval::scene_settings(&scene, &Settings::default(), &eval::Overrides::default());
-        settings.time_budget = None;
-        let mut solver = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, settings);
+        let mut solver = solver_for(&scene, pipeline(&scene));
         let goals = eval::random_goals(&mut solver, 10, rg.seed, 200_000);
         if scene.name == "panda-octahedron" {
             assert!(
@@ -114,12 +124,10 @@ fn random_goals_of_bundled_scenes_are_solved_and_verified() {
 #[test]
 fn same_seed_same_answers_single_or_multi_threaded() {
     let scene = Scene::load("scenes/ur10-octahedron.toml").unwrap();
-    let mut settings =
-        eval::scene_settings(&scene, &Settings::default(), &eval::Overrides::default());
-    settings.time_budget = None;
+    let settings = pipeline(&scene);
     // A new solver for each run, so that the start pool is also drawn anew
     // (on whichever thread restarts first).
-    let fresh = || Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, settings.clone());
+    let fresh = || solver_for(&scene, settings.clone());
     let goals = eval::random_goals(&mut fresh(), 12, 3, 100_000);
     let one = solve_all(&fresh(), &goals, 1);
     let two = solve_all(&fresh(), &goals, 2);
@@ -136,8 +144,8 @@ fn same_seed_same_answers_single_or_multi_threaded() {
 
 #[test]
 fn warm_start_tracks_a_moving_goal() {
-    let chain = Chain::from_urdf_file("scenes/robots/ur10.urdf", "world", "ee_link").unwrap();
-    let mut solver = Solver::new(chain.clone(), Settings::default());
+    let chain = common::ur10();
+    let mut solver = common::solver(chain.clone(), Config::default(), common::options());
     let mut q = vec![0.2, -1.0, 1.2, -0.4, 0.8, 0.1];
     let start = chain.fk(&q);
     let mut warm = 0;
@@ -149,7 +157,7 @@ fn warm_start_tracks_a_moving_goal() {
                 .into(),
             UnitQuaternion::from_euler_angles(0.3 * t.sin(), 0.0, 0.2 * t.sin()) * start.rotation,
         ));
-        let sol = solver.track(&goal, &q);
+        let sol = solver.track(&goal, &q).unwrap();
         assert_eq!(sol.status, Status::Solved, "step {k}");
         assert!(
             sol.position_error < 1e-6 && sol.orientation_error < 1e-6,
@@ -179,11 +187,8 @@ fn goals_whose_every_solution_collides_are_reported_as_such() {
             radius: 0.2,
         },
     ];
-    let settings = Settings {
-        max_attempts: 10,
-        ..Settings::default()
-    };
-    let mut solver = Solver::with_obstacles(chain, &obstacles, settings);
+    let mut solver =
+        common::solver_among(chain, &obstacles, Config::default(), common::attempts(10));
     let sol = solver.solve(&Goal::Position(Point3::new(1.0, 1.0, 0.0)));
     assert_eq!(sol.status, Status::NoCollisionFreeSolution);
     assert!(sol.failures.collision && !sol.failures.position);
@@ -193,10 +198,10 @@ fn goals_whose_every_solution_collides_are_reported_as_such() {
 
 #[test]
 fn unreachable_goals_say_by_how_much() {
-    let chain = Chain::from_urdf_file("scenes/robots/ur10.urdf", "world", "ee_link").unwrap();
+    let chain = common::ur10();
     let shoulder = chain.shoulder();
     let goal = Goal::Position(shoulder + Vector3::new(chain.reach() + 0.5, 0.0, 0.0));
-    let mut solver = Solver::new(chain, Settings::default());
+    let mut solver = common::solver(chain, Config::default(), common::options());
     let sol = solver.solve(&goal);
     match sol.status {
         Status::Unreachable { excess } => assert!((excess - 0.5).abs() < 1e-9),
@@ -206,12 +211,12 @@ fn unreachable_goals_say_by_how_much() {
 
 #[test]
 fn polish_and_restarts_can_be_switched_off() {
-    let chain = Chain::from_urdf_file("scenes/robots/ur10.urdf", "world", "ee_link").unwrap();
+    let chain = common::ur10();
     let goal = Goal::Pose(chain.fk(&[0.3, -1.1, 1.3, -0.6, 1.0, 0.4]));
-    let mut edm = Solver::new(chain.clone(), Settings::edm_only());
+    let mut edm = common::solver(chain.clone(), Config::edm_only(), common::attempts(1));
     let a = edm.solve(&goal);
     assert!(a.polish.is_none() && a.attempts == 1);
-    let mut full = Solver::new(chain, Settings::default());
+    let mut full = common::solver(chain, Config::default(), common::options());
     let b = full.solve(&goal);
     assert!(b.polish.is_some());
     if b.status == Status::Solved {
@@ -227,17 +232,21 @@ fn polish_keeps_what_a_single_edm_attempt_solves_on_a_non_redundant_arm() {
     // solve fewer goals than the EDM solve alone.
     let scene = Scene::load("scenes/ur10-cube.toml").unwrap();
     let rg = scene.random_goals.expect("random goals");
-    let base = eval::scene_settings(&scene, &Settings::default(), &eval::Overrides::default());
+    let (config, options) = pipeline(&scene);
     let one = |polish: bool| {
-        let mut s = base.clone();
-        s.polish = polish;
-        s.max_attempts = 1;
-        s.time_budget = None;
-        s
+        let config = Config {
+            polish,
+            ..config.clone()
+        };
+        let options = Options {
+            max_attempts: 1,
+            ..options.clone()
+        };
+        (config, options)
     };
-    let mut edm = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, one(false));
+    let mut edm = solver_for(&scene, one(false));
     let goals = eval::random_goals(&mut edm, 100, rg.seed, 200_000);
-    let with_polish = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, one(true));
+    let with_polish = solver_for(&scene, one(true));
     let solved = |solver: &Solver| {
         let sols = solve_all(solver, &goals, 1);
         for (goal, sol) in goals.iter().zip(&sols) {
@@ -257,7 +266,7 @@ fn an_answer_in_collision_gets_its_elbow_flipped() {
     // A ball on the elbow of one UR10 arm shape; the goal's other elbow shape
     // is clear. One attempt from the blocked shape lands on it, and its flip
     // is the answer; without flips the attempt stays in collision.
-    let chain = Chain::from_urdf_file("scenes/robots/ur10.urdf", "world", "ee_link").unwrap();
+    let chain = common::ur10();
     let clear = [0.3, -1.0, 1.2, -0.5, 1.1, 0.2];
     let mut blocked = clear.to_vec();
     let mut frames = vec![Isometry3::identity(); 7];
@@ -270,15 +279,13 @@ fn an_answer_in_collision_gets_its_elbow_flipped() {
     }];
     let goal = Goal::Pose(chain.fk(&clear));
     for flips in [true, false] {
-        let settings = Settings {
-            max_attempts: 1,
-            flips,
-            ..Settings::default()
-        };
-        let mut solver = Solver::with_obstacles(chain.clone(), &obstacles, settings);
+        let mut config = Config::default();
+        config.tuning.flips = flips;
+        let mut solver =
+            common::solver_among(chain.clone(), &obstacles, config, common::attempts(1));
         let free = solver.clearance(&clear).unwrap().distance;
         assert!(free > 0.05, "the test's clear shape has clearance {free}");
-        let sol = solver.solve_from(&goal, &blocked);
+        let sol = solver.solve_from(&goal, &blocked).unwrap();
         if flips {
             assert_eq!(sol.status, Status::Solved);
             assert!((sol.q[2] - clear[2]).abs() < 1e-6, "{:?}", sol.q);
@@ -292,28 +299,25 @@ fn an_answer_in_collision_gets_its_elbow_flipped() {
 
 #[test]
 fn the_stall_ratio_among_obstacles_applies_there_only() {
-    // Ratio 0: every window that leaves any cost is a stall, so each attempt
-    // among obstacles ends within two windows (the first sets the mark), each
-    // rounded up to the probe chunks; in free space the setting changes
-    // nothing.
-    let chain = Chain::from_urdf_file("scenes/robots/ur10.urdf", "world", "ee_link").unwrap();
+    // A ratio of (next to) 0: every window that leaves any cost is a stall,
+    // so each attempt among obstacles ends within two windows (the first sets
+    // the mark), each rounded up to the probe chunks; in free space the
+    // setting changes nothing. (The ratio must be in (0, 1]: the smallest
+    // positive number stalls wherever a ratio of 0 did, on any cost above
+    // 1e-300 of the window's first.)
+    let chain = common::ur10();
     let obstacles = [Obstacle::Sphere {
         center: Point3::new(0.6, 0.6, 0.2),
         radius: 0.25,
     }];
-    let eager = Settings {
-        stall_ratio_among_obstacles: 0.0,
-        max_attempts: 5,
-        ..Settings::default()
-    };
-    let default = Settings {
-        max_attempts: 5,
-        ..Settings::default()
-    };
-    let per_attempt = 2 * (eager.stall_window + eager.polish_probe_among_obstacles);
-    let mut among = Solver::with_obstacles(chain.clone(), &obstacles, eager.clone());
-    let mut free_eager = Solver::new(chain.clone(), eager);
-    let mut free = Solver::new(chain.clone(), default);
+    let mut eager = Config::default();
+    eager.tuning.stall_ratio_among_obstacles = f64::MIN_POSITIVE;
+    let t = &eager.tuning;
+    let per_attempt = 2 * (t.stall_window + t.polish_probe_among_obstacles);
+    let five = common::attempts(5);
+    let mut among = common::solver_among(chain.clone(), &obstacles, eager.clone(), five.clone());
+    let mut free_eager = common::solver(chain.clone(), eager, five.clone());
+    let mut free = common::solver(chain.clone(), Config::default(), five);
     let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(5);
     let mut stalled = 0;
     for _ in 0..30 {

@@ -4,20 +4,13 @@
 
 mod common;
 
-use edmik::nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
-use edmik::riemannian::Anchors;
-use edmik::{Chain, ChainKind, Continuation, Goal, Settings, Solver, Status};
+use edmik::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use edmik::solver::Anchors;
+use edmik::{Chain, Config, Continuation, Goal, Options, Status};
 
 /// The goal a configuration reaches, of the kind the chain's model takes.
 fn goal_of(chain: &Chain, q: &[f64]) -> Goal {
-    let tip = chain.fk(q);
-    match chain.kind {
-        ChainKind::Spherical => Goal::Aim {
-            position: Point3::from(tip.translation.vector),
-            direction: Unit::new_normalize(tip.rotation * Vector3::z()),
-        },
-        _ => Goal::Pose(tip),
-    }
+    Goal::reached_in_full(chain, q)
 }
 
 /// Independent check of an answer: FK of `q` against the goal, limits.
@@ -48,9 +41,9 @@ fn verify(chain: &Chain, goal: &Goal, q: &[f64]) -> Result<(), String> {
 
 /// Solves `trials` goals from FK of random configurations; returns the
 /// number solved. Every `Solved` answer is verified by FK here.
-fn run(chain: &Chain, settings: Settings, trials: usize, seed: u64) -> usize {
+fn run(chain: &Chain, (config, options): (Config, Options), trials: usize, seed: u64) -> usize {
     let mut rng = common::rng(seed);
-    let mut solver = Solver::new(chain.clone(), settings);
+    let mut solver = common::solver(chain.clone(), config, options);
     let mut solved = 0;
     let t0 = std::time::Instant::now();
     for t in 0..trials {
@@ -110,7 +103,7 @@ fn planar10_fixed_anchors() {
     let mut rng = common::rng(61);
     common::random_symmetric_limits(&mut chain, &mut rng);
     let trials = 100;
-    let solved = run(&chain, Settings::default(), trials, 1);
+    let solved = run(&chain, (Config::default(), common::options()), trials, 1);
     assert_eq!(solved, trials, "planar-10 (fixed anchors)");
 }
 
@@ -119,12 +112,12 @@ fn planar10_free_anchors() {
     let mut chain = Chain::planar(10);
     let mut rng = common::rng(61);
     common::random_symmetric_limits(&mut chain, &mut rng);
-    let settings = Settings {
+    let config = Config {
         anchors: Anchors::Free,
-        ..Settings::default()
+        ..Config::default()
     };
     let trials = 100;
-    let solved = run(&chain, settings, trials, 1);
+    let solved = run(&chain, (config, common::options()), trials, 1);
     assert_eq!(solved, trials, "planar-10 (free anchors)");
 }
 
@@ -132,7 +125,10 @@ fn planar10_free_anchors() {
 fn planar10_unlimited() {
     let chain = Chain::planar(10);
     let trials = 100;
-    assert_eq!(run(&chain, Settings::default(), trials, 2), trials);
+    assert_eq!(
+        run(&chain, (Config::default(), common::options()), trials, 2),
+        trials
+    );
 }
 
 #[test]
@@ -142,7 +138,7 @@ fn spherical10() {
     common::random_symmetric_limits(&mut chain, &mut rng);
     let trials = 100;
     assert_eq!(
-        run(&chain, Settings::default(), trials, 3),
+        run(&chain, (Config::default(), common::options()), trials, 3),
         trials,
         "spherical-10"
     );
@@ -150,15 +146,9 @@ fn spherical10() {
 
 #[test]
 fn iiwa14_single_attempt() {
-    let Some(chain) = common::iiwa14() else {
-        return;
-    };
+    let chain = common::iiwa14();
     let trials = 100;
-    let one = Settings {
-        max_attempts: 1,
-        ..Settings::default()
-    };
-    let solved = run(&chain, one, trials, 4);
+    let solved = run(&chain, (Config::default(), common::attempts(1)), trials, 4);
     // One attempt from the default start stops in a local minimum on a few
     // goals (99/100 solved at this seed): allow up to 10 %.
     assert!(solved * 10 >= trials * 9, "iiwa14: {solved}/{trials}");
@@ -170,13 +160,12 @@ fn the_default_start_is_within_limits_and_beats_the_zero_configuration() {
     // path ends in a local minimum on about one goal in five; from the
     // default start (the candidate closest to the goal, facing it) on fewer
     // than one in ten.
-    let Some(chain) = common::panda() else { return };
-    let one = Settings {
-        max_attempts: 1,
+    let chain = common::panda();
+    let no_path = Config {
         continuation: Continuation::Off,
-        ..Settings::default()
+        ..Config::default()
     };
-    let mut solver = Solver::new(chain.clone(), one);
+    let mut solver = common::solver(chain.clone(), no_path, common::attempts(1));
     let mut rng = common::rng(11);
     let (mut from_zero, mut from_default) = (0, 0);
     let trials = 200;
@@ -188,7 +177,7 @@ fn the_default_start_is_within_limits_and_beats_the_zero_configuration() {
             (chain.neutral(), &mut from_zero),
             (start, &mut from_default),
         ] {
-            let sol = solver.solve_from(&goal, &q0);
+            let sol = solver.solve_from(&goal, &q0).unwrap();
             if sol.status == Status::Solved {
                 verify(&chain, &goal, &sol.q).unwrap();
                 *count += 1;
@@ -209,24 +198,21 @@ fn the_goal_path_takes_the_panda_round_from_its_zero_configuration() {
     // often does not; following the goal path from the start's tip pose, it
     // does. Goals whose tip must turn less than the gate about the first
     // axis take no path, so those solve alike.
-    let Some(chain) = common::panda() else { return };
+    let chain = common::panda();
     let mut rng = common::rng(5);
     let trials = 200;
     let goals: Vec<Goal> = (0..trials)
         .map(|_| goal_of(&chain, &chain.random_config(&mut rng)))
         .collect();
     let solved = |continuation| {
-        let mut solver = Solver::new(
-            chain.clone(),
-            Settings {
-                max_attempts: 1,
-                continuation,
-                ..Settings::default()
-            },
-        );
+        let config = Config {
+            continuation,
+            ..Config::default()
+        };
+        let mut solver = common::solver(chain.clone(), config, common::attempts(1));
         let mut solved = 0;
         for goal in &goals {
-            let sol = solver.solve_from(goal, &chain.neutral());
+            let sol = solver.solve_from(goal, &chain.neutral()).unwrap();
             if sol.status == Status::Solved {
                 verify(&chain, goal, &sol.q).unwrap();
                 solved += 1;
@@ -249,36 +235,31 @@ fn an_iteration_budget_below_the_goal_path_is_kept() {
     // once underflowed), and the attempt stays within it (random goals, most
     // of them far enough round the first axis from the zero configuration's
     // tip to take a path).
-    let Some(chain) = common::panda() else { return };
+    let chain = common::panda();
     let mut rng = common::rng(5);
     for budget in [0, 1, 3, 8, 40] {
-        let mut tight = Settings {
-            max_attempts: 1,
-            ..Settings::default()
-        };
-        tight.trust_region.max_iterations = budget;
-        let mut solver = Solver::new(chain.clone(), tight);
+        let mut tight = Config::default();
+        tight.tuning.trust_region.max_iterations = budget;
+        let mut solver = common::solver(chain.clone(), tight, common::attempts(1));
         for _ in 0..10 {
             let goal = goal_of(&chain, &chain.random_config(&mut rng));
-            let sol = solver.solve_from(&goal, &chain.neutral());
+            let sol = solver.solve_from(&goal, &chain.neutral()).unwrap();
             assert!(sol.iterations <= budget, "{} of {budget}", sol.iterations);
         }
     }
 }
 
 #[test]
+#[ignore = "needs ../shared"]
 fn restarts_from_the_start_pool_need_fewer_attempts_than_random_ones() {
     // PUMA 560: about one goal in six needs a restart.
-    let Some(chain) = common::arm("puma560.urdf", "link1", "link7") else {
-        return;
-    };
+    let chain = common::shared_arm("puma560.urdf", "link1", "link7");
     let attempts = |start_pool: usize| {
-        let settings = Settings {
-            max_attempts: 50,
+        let config = Config {
             start_pool,
-            ..Settings::default()
+            ..Config::default()
         };
-        let mut solver = Solver::new(chain.clone(), settings);
+        let mut solver = common::solver(chain.clone(), config, common::attempts(50));
         let mut rng = common::rng(12);
         let mut total = 0;
         for _ in 0..300 {
@@ -298,37 +279,35 @@ fn restarts_from_the_start_pool_need_fewer_attempts_than_random_ones() {
 #[test]
 fn iiwa14_with_restarts() {
     // The same goals with restarts: all of them.
-    let Some(chain) = common::iiwa14() else {
-        return;
-    };
-    let settings = Settings {
-        max_attempts: 20,
-        ..Settings::default()
-    };
+    let chain = common::iiwa14();
     let trials = 100;
-    assert_eq!(run(&chain, settings, trials, 4), trials, "iiwa14");
+    assert_eq!(
+        run(&chain, (Config::default(), common::attempts(20)), trials, 4),
+        trials,
+        "iiwa14"
+    );
 }
 
 #[test]
 fn ur10_with_restarts() {
-    let Some(chain) = common::ur10() else { return };
-    let settings = Settings {
-        max_attempts: 20,
-        ..Settings::default()
-    };
+    let chain = common::ur10();
     let trials = 40;
-    assert_eq!(run(&chain, settings, trials, 5), trials, "ur10");
+    assert_eq!(
+        run(&chain, (Config::default(), common::attempts(20)), trials, 5),
+        trials,
+        "ur10"
+    );
 }
 
 #[test]
 fn panda_with_restarts() {
-    let Some(chain) = common::panda() else { return };
-    let settings = Settings {
-        max_attempts: 20,
-        ..Settings::default()
-    };
+    let chain = common::panda();
     let trials = 40;
-    assert_eq!(run(&chain, settings, trials, 6), trials, "panda");
+    assert_eq!(
+        run(&chain, (Config::default(), common::attempts(20)), trials, 6),
+        trials,
+        "panda"
+    );
 }
 
 // ---------------------------------------------------------------------------
@@ -336,10 +315,14 @@ fn panda_with_restarts() {
 
 #[test]
 fn goal_beyond_reach_is_unreachable_not_an_error() {
-    let mut chains = vec![Chain::planar(10), Chain::spherical(5)];
-    chains.extend([common::ur10(), common::panda()].into_iter().flatten());
+    let chains = [
+        Chain::planar(10),
+        Chain::spherical(5),
+        common::ur10(),
+        common::panda(),
+    ];
     for chain in chains {
-        let mut solver = Solver::new(chain.clone(), Settings::default());
+        let mut solver = common::solver(chain.clone(), Config::default(), common::options());
         let far =
             chain.shoulder() + Vector3::new(1.0, 1.0, 0.0).normalize() * (chain.reach() + 0.5);
         let goals = [
@@ -369,7 +352,7 @@ fn goal_beyond_reach_is_unreachable_not_an_error() {
 fn reachable_goals_are_not_called_unreachable() {
     // Fully stretched: the tip at the chain's reach (planar-10 at zero).
     let chain = Chain::planar(10);
-    let mut solver = Solver::new(chain.clone(), Settings::default());
+    let mut solver = common::solver(chain.clone(), Config::default(), common::options());
     let goal = Goal::Pose(chain.fk(&[0.0; 10]));
     let sol = solver.solve(&goal);
     assert!(
@@ -380,10 +363,79 @@ fn reachable_goals_are_not_called_unreachable() {
 }
 
 #[test]
-fn solution_statuses_print() {
-    assert_eq!(Status::Solved.as_str(), "solved");
-    assert_eq!(Status::NotConverged.as_str(), "not_converged");
-    assert_eq!(Status::Unreachable { excess: 1.0 }.as_str(), "unreachable");
+fn solutions_serialize_to_the_cli_json_fields() {
+    // The CLI prints a `Solution` as it serializes; its field names and
+    // status names are a contract.
+    let chain = Chain::planar(4);
+    let mut solver = common::solver(chain.clone(), Config::default(), common::options());
+    let solved = solver.solve(&Goal::Pose(chain.fk(&[0.4, -0.3, 0.8, 0.2])));
+    assert_eq!(solved.status, Status::Solved);
+    let far = Goal::Position(chain.shoulder() + Vector3::new(chain.reach() + 1.0, 0.0, 0.0));
+    let unreachable = solver.solve(&far);
+    let (a, b) = (
+        serde_json::to_value(&solved).unwrap(),
+        serde_json::to_value(&unreachable).unwrap(),
+    );
+    for f in [
+        "status",
+        "unreachable_by",
+        "q",
+        "position_error",
+        "orientation_error",
+        "within_limits",
+        "failed",
+        "min_clearance",
+        "recovery_residual",
+        "attempts",
+        "iterations",
+        "inner_iterations",
+        "cost",
+        "polish_steps",
+        "warm",
+        "time_ms",
+        "seed",
+    ] {
+        assert!(
+            a.get(f).is_some() && b.get(f).is_some(),
+            "missing {f}: {a} {b}"
+        );
+    }
+    assert_eq!(a["status"], "solved");
+    assert!(a["unreachable_by"].is_null());
+    assert_eq!(a["q"].as_array().unwrap().len(), 4);
+    assert!(a["position_error"].as_f64().unwrap() < 1e-6);
+    assert_eq!(a["failed"].as_array().unwrap().len(), 0);
+    assert_eq!(b["status"], "unreachable");
+    assert!(
+        (b["unreachable_by"].as_f64().unwrap() - 1.0).abs() < 1e-9,
+        "{b}"
+    );
+    // Not-a-number errors are null, not invalid JSON.
+    assert!(b["position_error"].is_null() && b["cost"].is_null(), "{b}");
+    assert_eq!(b["failed"], serde_json::json!(["position"]));
+    // Every status serializes as its name, and the names are distinct.
+    let statuses = [
+        Status::Solved,
+        Status::Unreachable { excess: 1.0 },
+        Status::NoCollisionFreeSolution,
+        Status::NotConverged,
+    ];
+    let names: Vec<serde_json::Value> = statuses
+        .iter()
+        .map(|s| serde_json::to_value(s).unwrap())
+        .collect();
+    for (s, n) in statuses.iter().zip(&names) {
+        assert_eq!(n, s.as_str());
+    }
+    assert_eq!(
+        names,
+        [
+            "solved",
+            "unreachable",
+            "no_collision_free_solution",
+            "not_converged"
+        ]
+    );
 }
 
 #[test]
@@ -395,12 +447,9 @@ fn a_goal_just_beyond_the_limits_stops_after_a_few_alike_attempts() {
     chain.set_symmetric_limits(&[1.0, 1.0, 1.0]);
     let goal = Goal::Pose(chain.fk(&[0.2, 1.003, 0.3]));
     let solve = |imprecise_attempts: usize| {
-        let settings = Settings {
-            max_attempts: 20,
-            imprecise_attempts,
-            ..Settings::default()
-        };
-        Solver::new(chain.clone(), settings).solve(&goal)
+        let mut config = Config::default();
+        config.tuning.imprecise_attempts = imprecise_attempts;
+        common::solver(chain.clone(), config, common::attempts(20)).solve(&goal)
     };
     let quick = solve(3);
     assert_eq!(quick.status, Status::Solved);

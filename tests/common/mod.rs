@@ -1,45 +1,117 @@
-//! Helpers shared by the core-engine integration tests.
+//! Helpers shared by the integration tests.
+//!
+//! Robots come from the project's own `scenes/robots/` (UR10, Panda, KUKA
+//! iiwa 14), so the tests run on a fresh clone. A test that needs one of the
+//! other robots or reference scenes of `../shared` is marked
+//! `#[ignore = "needs ../shared"]` (`.ci/run` runs those where `../shared`
+//! exists) and gets it through [`shared`], which fails the test, rather than
+//! skip it, where `../shared` is absent.
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
 
-use edmik::Chain;
+use edmik::{Chain, Config, Obstacle, Options, Solver};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-/// `../shared/robots` relative to the crate root, when it is there (it is not
-/// on a fresh clone: callers skip with a printed note).
-pub fn robots() -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/robots");
-    if p.is_dir() {
-        Some(p)
-    } else {
-        eprintln!("note: {} is absent; skipping this test", p.display());
-        None
+/// The crate root.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The project's own robots: `scenes/robots/`.
+pub fn robots() -> PathBuf {
+    root().join("scenes/robots")
+}
+
+/// A chain from the project's `scenes/robots/<file>`.
+pub fn robot(file: &str, base: &str, tip: &str) -> Chain {
+    let path = robots().join(file);
+    Chain::from_urdf_file(&path, base, tip).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// The project's UR10 (`world` → `ee_link`).
+pub fn ur10() -> Chain {
+    robot("ur10.urdf", "world", "ee_link")
+}
+
+/// The project's Panda (`panda_link0` → `panda_link8`, the flange).
+pub fn panda() -> Chain {
+    robot("panda.urdf", "panda_link0", "panda_link8")
+}
+
+/// The project's KUKA iiwa 14 (`base_link` → `tool0`).
+pub fn iiwa14() -> Chain {
+    robot("iiwa14.urdf", "base_link", "tool0")
+}
+
+/// `../shared` beside the checkout, for the tests marked
+/// `#[ignore = "needs ../shared"]`. Panics (the test fails, it does not skip)
+/// where it is absent.
+pub fn shared() -> PathBuf {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared");
+    assert!(
+        p.join("robots").is_dir(),
+        "this test needs ../shared (robots and reference scenes beside the checkout): {} is absent",
+        p.display()
+    );
+    p
+}
+
+/// `../shared/robots` (panics where it is absent, see [`shared`]).
+pub fn shared_robots() -> PathBuf {
+    shared().join("robots")
+}
+
+/// A chain from `../shared/robots/<file>` (panics where it is absent).
+pub fn shared_arm(file: &str, base: &str, tip: &str) -> Chain {
+    let path = shared_robots().join(file);
+    Chain::from_urdf_file(&path, base, tip).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// The options the solver tests were written against: up to 20 attempts (the
+/// library's default was 20 then; it is 50 now), no clock.
+pub fn options() -> Options {
+    Options {
+        max_attempts: 20,
+        ..Options::default()
     }
 }
 
-/// A chain from `../shared/robots/<file>`, or `None` (with a note) when the
-/// folder is absent.
-pub fn arm(file: &str, base: &str, tip: &str) -> Option<Chain> {
-    let dir = robots()?;
-    let path = dir.join(file);
-    Some(
-        Chain::from_urdf_file(&path, base, tip)
-            .unwrap_or_else(|e| panic!("{}: {e}", path.display())),
-    )
+/// Options with `max_attempts` attempts, everything else at its default.
+pub fn attempts(max_attempts: usize) -> Options {
+    Options {
+        max_attempts,
+        ..Options::default()
+    }
 }
 
-pub fn ur10() -> Option<Chain> {
-    arm("ur10.urdf", "world", "ee_link")
+/// A free-space solver built with `config`, solving with `options`.
+pub fn solver(chain: Chain, config: Config, options: Options) -> Solver {
+    solver_among(chain, &[], config, options)
 }
 
-pub fn panda() -> Option<Chain> {
-    arm("panda.urdf", "panda_link0", "panda_link8")
+/// A solver among `obstacles` built with `config`, solving with `options`.
+pub fn solver_among(
+    chain: Chain,
+    obstacles: &[Obstacle],
+    config: Config,
+    options: Options,
+) -> Solver {
+    let mut s = Solver::with_obstacles(chain, obstacles, config).expect("a valid config");
+    s.set_options(options).expect("valid options");
+    s
 }
 
-pub fn iiwa14() -> Option<Chain> {
-    arm("iiwa14.urdf", "base_link", "tool0")
+/// A fresh folder for the files a test writes, under the build's `target/`
+/// (Cargo's `CARGO_TARGET_TMPDIR`): the tests write nothing outside the
+/// checkout.
+pub fn scratch(tag: &str) -> PathBuf {
+    let dir =
+        Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("edmik-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
 }
 
 pub fn rng(seed: u64) -> ChaCha8Rng {
@@ -47,7 +119,8 @@ pub fn rng(seed: u64) -> ChaCha8Rng {
 }
 
 /// Random symmetric limits `±w`, `w` in [0.2, π) (the seed's protocol), on
-/// every limitable joint.
+/// every limitable joint. (The library's `eval` draws `w` in [0.2, π]; the
+/// tests keep their own range so that their draws stay what they were.)
 pub fn random_symmetric_limits(chain: &mut Chain, rng: &mut impl Rng) {
     let w: Vec<f64> = (0..chain.limitable_joints())
         .map(|_| rng.random_range(0.2..std::f64::consts::PI))
@@ -117,7 +190,7 @@ pub fn combo(x: &[f64], k: usize, c: &edmik::graph::AffinePoint) -> edmik::nalge
     c.terms().map(|(i, w)| at(x, k, i) * w).sum()
 }
 
-/// The signed volume (area in 2-D) of a chirality simplex.
+/// The signed volume (area in 2-D) of a signed-volume simplex.
 pub fn det(k: usize, x: &[f64], idx: &[u32; 4]) -> f64 {
     let o = at(x, k, idx[0] as usize);
     let a = at(x, k, idx[1] as usize) - o;
