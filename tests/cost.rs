@@ -4,11 +4,14 @@
 
 mod common;
 
-use edmik::graph::{BoundKind, AffinePoint, Edge, GoalKind, Graph, GraphSettings, Sphere};
-use edmik::nalgebra::{Isometry3, Point3, Vector3};
+use edmik::GoalKind;
+use edmik::graph::{BoundKind, Edge, Graph, GraphSettings, Sphere};
+use edmik::nalgebra::{Isometry3, Point3};
 use edmik::riemannian::Cost;
 use edmik::{Chain, ChainKind, Goal};
 use rand::Rng;
+
+use common::combo;
 
 struct Case {
     name: String,
@@ -32,7 +35,8 @@ fn case(name: &str, mut chain: Chain, kind: GoalKind, spheres: &[Sphere]) -> Cas
 fn cases() -> Vec<Case> {
     let mut rng = common::rng(17);
     let mut v = Vec::new();
-    if let Some(panda) = common::panda() {
+    {
+        let panda = common::panda();
         let r = panda.reach();
         let spheres = [
             Sphere {
@@ -48,7 +52,8 @@ fn cases() -> Vec<Case> {
         v.push(case("panda", panda.clone(), GoalKind::Pose, &spheres));
         v.push(case("panda", panda, GoalKind::Position, &spheres));
     }
-    if let Some(mut ur10) = common::ur10() {
+    {
+        let mut ur10 = common::ur10();
         common::random_symmetric_limits(&mut ur10, &mut rng);
         let s = [Sphere {
             center: Point3::new(0.5, 0.5, 0.3),
@@ -68,7 +73,7 @@ fn cases() -> Vec<Case> {
             radius: 0.7,
         },
         // Over the base: the first link's points near the base are always
-        // within its bound, so an obstacle term is active without ../shared.
+        // within its bound, so an obstacle term is active on this chain too.
         Sphere {
             center: Point3::new(0.3, 0.0, 0.0),
             radius: 0.5,
@@ -84,16 +89,6 @@ fn cases() -> Vec<Case> {
     }];
     v.push(case("spherical-5", spherical, GoalKind::Aim, &s));
     v
-}
-
-fn at(x: &[f64], k: usize, i: usize) -> Vector3<f64> {
-    let mut p = Vector3::zeros();
-    p.as_mut_slice()[..k].copy_from_slice(&x[i * k..(i + 1) * k]);
-    p
-}
-
-fn combo(x: &[f64], k: usize, c: &AffinePoint) -> Vector3<f64> {
-    c.terms().map(|(i, w)| at(x, k, i) * w).sum()
 }
 
 /// A point set near FK of a configuration outside the limits, with noise on
@@ -235,8 +230,8 @@ fn gradient_and_hessian_match_finite_differences() {
             check_derivatives(&c, &cost, &x, &mut rng);
         }
     }
-    // The checks above exercised every kind of term (when ../shared is
-    // absent the built-in chains still carry all three).
+    // The checks above exercised every kind of term (the built-in chains
+    // alone carry all three, too).
     assert!(saw.0 > 0, "no active limit bound was checked");
     assert!(saw.1 > 0, "no active obstacle bound was checked");
     assert!(saw.2 > 0, "no chirality term was checked");
@@ -250,15 +245,7 @@ fn free_anchor_variant_derivatives_match_finite_differences() {
     for c in cases() {
         // Anchor-pair distances from the anchors placed for a goal FK reaches.
         let q = c.chain.random_config(&mut rng);
-        let tip = c.chain.fk(&q);
-        let goal = match c.graph.goal_kind {
-            GoalKind::Pose => Goal::Pose(tip),
-            GoalKind::Position => Goal::Position(Point3::from(tip.translation.vector)),
-            GoalKind::Aim => Goal::Aim {
-                position: Point3::from(tip.translation.vector),
-                direction: edmik::nalgebra::Unit::new_normalize(tip.rotation * Vector3::z()),
-            },
-        };
+        let goal = Goal::reached(&c.chain, &q, c.graph.goal_kind);
         let mut target = vec![0.0; c.graph.len() * c.graph.dim];
         c.graph.place_anchors(&c.chain, &goal, &mut target);
         c.graph.anchor_edges(&target, &mut extra);

@@ -6,13 +6,12 @@ mod common;
 
 use std::sync::OnceLock;
 
-use edmik::graph::{BoundKind, GoalKind, Graph, GraphSettings, Sphere};
-use edmik::nalgebra::{Isometry3, Point3, Unit, Vector3};
-use edmik::{Chain, ChainKind, Goal};
+use edmik::graph::{BoundKind, Graph, GraphSettings, Sphere};
+use edmik::nalgebra::{Isometry3, Point3};
+use edmik::{Chain, ChainKind, Goal, GoalKind};
 use proptest::prelude::*;
 
-/// The chains of the property test (`None` entries are skipped: no
-/// `../shared`).
+/// The chains of the property test: built-in chains and the project's arms.
 fn chains() -> &'static Vec<Chain> {
     static CHAINS: OnceLock<Vec<Chain>> = OnceLock::new();
     CHAINS.get_or_init(|| {
@@ -23,22 +22,17 @@ fn chains() -> &'static Vec<Chain> {
         common::random_symmetric_limits(&mut planar_sym, &mut rng);
         let mut spherical = Chain::spherical(5);
         common::random_symmetric_limits(&mut spherical, &mut rng);
-        let mut v = vec![planar, planar_sym, spherical];
         let mut ur10_limited = common::ur10();
-        if let Some(c) = ur10_limited.as_mut() {
-            common::random_symmetric_limits(c, &mut rng);
-        }
-        v.extend(
-            [
-                common::ur10(),
-                ur10_limited,
-                common::panda(),
-                common::iiwa14(),
-            ]
-            .into_iter()
-            .flatten(),
-        );
-        v
+        common::random_symmetric_limits(&mut ur10_limited, &mut rng);
+        vec![
+            planar,
+            planar_sym,
+            spherical,
+            common::ur10(),
+            ur10_limited,
+            common::panda(),
+            common::iiwa14(),
+        ]
     })
 }
 
@@ -111,19 +105,6 @@ fn config(chain: &Chain, u: &[f64]) -> Vec<f64> {
 
 use common::{at, combo, det};
 
-/// The goal of kind `kind` that configuration `q` reaches.
-fn goal_at(chain: &Chain, kind: GoalKind, q: &[f64]) -> Goal {
-    let tip = chain.fk(q);
-    match kind {
-        GoalKind::Pose => Goal::Pose(tip),
-        GoalKind::Position => Goal::Position(Point3::from(tip.translation.vector)),
-        GoalKind::Aim => Goal::Aim {
-            position: Point3::from(tip.translation.vector),
-            direction: Unit::new_normalize(tip.rotation * Vector3::z()),
-        },
-    }
-}
-
 fn check_graph_at(chain: &Chain, graph: &Graph, q: &[f64]) -> Result<(), TestCaseError> {
     let k = graph.dim;
     let mut frames = vec![Isometry3::identity(); chain.dof() + 1];
@@ -162,7 +143,7 @@ fn check_graph_at(chain: &Chain, graph: &Graph, q: &[f64]) -> Result<(), TestCas
     }
     // Anchors placed for the goal this configuration reaches are where FK
     // puts them.
-    let goal = goal_at(chain, graph.goal_kind, q);
+    let goal = Goal::reached(chain, q, graph.goal_kind);
     let mut placed = x.clone();
     graph.place_anchors(chain, &goal, &mut placed);
     for i in 0..graph.len() {
@@ -201,10 +182,11 @@ proptest! {
 
 #[test]
 fn property_test_covers_the_arms() {
-    // The arms are in the property test whenever ../shared is there.
+    // The project's arms are in the property test.
     let names: Vec<&str> = chains().iter().map(|c| c.name.as_str()).collect();
-    if common::robots().is_some() {
-        assert!(names.len() >= 7, "{names:?}");
+    assert!(names.len() >= 7, "{names:?}");
+    for arm in ["ur10", "panda", "iiwa14"] {
+        assert!(names.contains(&arm), "{arm} not in {names:?}");
     }
     // Pose graphs of arms carry chirality terms (the Panda's offset links).
     for (c, g) in graphs() {
@@ -315,7 +297,7 @@ fn check_limit_bounds(chain: &Chain, seed: u64) {
 
 #[test]
 fn panda_limit_bounds_are_exact() {
-    let Some(chain) = common::panda() else { return };
+    let chain = common::panda();
     // The Panda's asymmetric joints are all there.
     assert!(chain.joints[3].limits.is_some_and(|l| l.upper < 0.0));
     assert!(
@@ -328,7 +310,7 @@ fn panda_limit_bounds_are_exact() {
 
 #[test]
 fn ur10_random_symmetric_limit_bounds_are_exact() {
-    let Some(chain) = common::ur10() else { return };
+    let chain = common::ur10();
     let mut rng = common::rng(2);
     for seed in 0..5 {
         let mut c = chain.clone();
@@ -367,9 +349,7 @@ fn planar10_random_asymmetric_limit_bounds_are_exact() {
 
 #[test]
 fn iiwa14_limit_bounds_are_exact() {
-    let Some(chain) = common::iiwa14() else {
-        return;
-    };
+    let chain = common::iiwa14();
     check_limit_bounds(&chain, 7);
 }
 

@@ -7,9 +7,9 @@
 
 mod common;
 
-use edmik::Chain;
-use edmik::graph::{BoundKind, AffinePoint, GoalKind, Graph, GraphSettings};
+use edmik::graph::{AffinePoint, BoundKind, Graph, GraphSettings};
 use edmik::nalgebra::{Isometry3, Point3, Vector3};
+use edmik::{Chain, GoalKind};
 use rand::Rng;
 
 use common::{at, combo, det};
@@ -138,39 +138,47 @@ fn check(chain: &Chain, settings: &GraphSettings, seed: u64) {
     }
 }
 
-fn arms() -> Vec<Chain> {
-    let mut v: Vec<Chain> = [
-        common::panda(),
-        common::iiwa14(),
-        common::arm("puma560.urdf", "link1", "link7"),
-    ]
-    .into_iter()
-    .flatten()
-    .collect();
-    if let Some(ur10) = common::ur10() {
-        let mut rng = common::rng(3);
-        for _ in 0..5 {
-            let mut c = ur10.clone();
-            common::random_symmetric_limits(&mut c, &mut rng);
-            v.push(c);
-        }
+/// The project's arms, each with the number that picks its seeds: the Panda
+/// and the iiwa 14 with their own limits, the UR10 with random symmetric
+/// ones. (Number 2 is the PUMA 560's, below.)
+fn arms() -> Vec<(u64, Chain)> {
+    let mut v = vec![(0, common::panda()), (1, common::iiwa14())];
+    let ur10 = common::ur10();
+    let mut rng = common::rng(3);
+    for i in 3..8 {
+        let mut c = ur10.clone();
+        common::random_symmetric_limits(&mut c, &mut rng);
+        v.push((i, c));
     }
     v
 }
 
-#[test]
-fn virtual_limit_points_are_exact_on_real_arms() {
+/// Every check, on the virtual points alone, with the default shortcut and
+/// with the farthest lever.
+fn check_all(chains: &[(u64, Chain)]) {
     let virtual_only = GraphSettings {
         limit_virtual_only: true,
         ..GraphSettings::default()
     };
-    for (i, chain) in arms().iter().enumerate() {
-        check(chain, &virtual_only, 100 + i as u64);
-        check(chain, &GraphSettings::default(), 200 + i as u64);
+    for (i, chain) in chains {
+        check(chain, &virtual_only, 100 + i);
+        check(chain, &GraphSettings::default(), 200 + i);
         let farthest = GraphSettings {
             limit_lever: None,
             ..virtual_only.clone()
         };
-        check(chain, &farthest, 300 + i as u64);
+        check(chain, &farthest, 300 + i);
     }
+}
+
+#[test]
+fn virtual_limit_points_are_exact_on_real_arms() {
+    check_all(&arms());
+}
+
+#[test]
+#[ignore = "needs ../shared"]
+fn virtual_limit_points_are_exact_on_the_puma560() {
+    // Its limits (±π, ±π/2) come from its makers' file.
+    check_all(&[(2, common::shared_arm("puma560.urdf", "link1", "link7"))]);
 }

@@ -5,10 +5,10 @@ mod common;
 
 use std::f64::consts::PI;
 
-use edmik::graph::{GoalKind, Graph, GraphSettings};
-use edmik::nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
+use edmik::graph::{Graph, GraphSettings};
+use edmik::nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use edmik::recover;
-use edmik::{Chain, ChainKind, Goal};
+use edmik::{Chain, ChainKind, Goal, GoalKind, Limits};
 use rand::Rng;
 
 fn chains() -> Vec<Chain> {
@@ -22,36 +22,44 @@ fn chains() -> Vec<Chain> {
     v.push(spherical.clone());
     common::random_symmetric_limits(&mut spherical, &mut rng);
     v.push(spherical);
-    if let Some(ur10) = common::ur10() {
-        let mut limited = ur10.clone();
-        common::random_symmetric_limits(&mut limited, &mut rng);
-        v.push(ur10);
-        v.push(limited);
+    let ur10 = common::ur10();
+    let mut limited = ur10.clone();
+    common::random_symmetric_limits(&mut limited, &mut rng);
+    // Continuous joints, and limits that exclude 0 (as on the Kinova Jaco2).
+    let mut odd = ur10.clone();
+    odd.name = "ur10 (continuous joints, limits off 0)".into();
+    for (j, joint) in odd.joints.iter_mut().enumerate() {
+        joint.limits = match j {
+            1 => Some(Limits {
+                lower: 0.8203,
+                upper: 5.4629,
+            }),
+            2 => Some(Limits {
+                lower: 0.3316,
+                upper: 2.9516,
+            }),
+            4 => Some(Limits {
+                lower: -5.7596,
+                upper: -0.5,
+            }),
+            _ => None,
+        };
     }
-    v.extend(
-        [
-            common::panda(),
-            common::iiwa14(),
-            // Continuous joints, and limits that exclude 0.
-            common::arm("kinova_jaco2.urdf", "base", "j2s6s200_end_effector"),
-            common::arm("kuka_kr210l150.urdf", "base_link", "tool0"),
-        ]
-        .into_iter()
-        .flatten(),
-    );
+    v.extend([ur10, limited, odd, common::panda(), common::iiwa14()]);
     v
 }
 
+/// Makers' arms of `../shared/robots`: continuous joints, and limits that
+/// exclude 0.
+fn shared_chains() -> Vec<Chain> {
+    vec![
+        common::shared_arm("kinova_jaco2.urdf", "base", "j2s6s200_end_effector"),
+        common::shared_arm("kuka_kr210l150.urdf", "base_link", "tool0"),
+    ]
+}
+
 fn goal_of(chain: &Chain, q: &[f64], kind: GoalKind) -> Goal {
-    let tip = chain.fk(q);
-    match kind {
-        GoalKind::Pose => Goal::Pose(tip),
-        GoalKind::Position => Goal::Position(Point3::from(tip.translation.vector)),
-        GoalKind::Aim => Goal::Aim {
-            position: Point3::from(tip.translation.vector),
-            direction: Unit::new_normalize(tip.rotation * Vector3::z()),
-        },
-    }
+    Goal::reached(chain, q, kind)
 }
 
 /// The spherical chain's recovery reads bending angles as β ≥ 0; a
@@ -79,10 +87,9 @@ fn full_turn(chain: &Chain, j: usize) -> bool {
         .is_none_or(|l| l.width() >= 2.0 * PI - 1e-9)
 }
 
-#[test]
-fn recover_round_trip_pose_goals() {
+fn recover_round_trip_pose_goals_on(chains: Vec<Chain>) {
     let mut rng = common::rng(43);
-    for chain in chains() {
+    for chain in chains {
         let kind = if chain.kind == ChainKind::Spherical {
             GoalKind::Aim
         } else {
@@ -147,13 +154,12 @@ fn recover_round_trip_pose_goals() {
     }
 }
 
-#[test]
-fn recover_round_trip_position_goals() {
+fn recover_round_trip_position_goals_on(chains: Vec<Chain>) {
     // A position goal leaves joints that do not move the tip free (an arm's
     // last joint when the tip lies on its axis): compare the point set and
     // the tip position rather than every angle.
     let mut rng = common::rng(47);
-    for chain in chains() {
+    for chain in chains {
         let graph = Graph::new(&chain, GoalKind::Position, &[], &GraphSettings::default());
         let n = chain.dof();
         let k = graph.dim;
@@ -188,10 +194,9 @@ fn recover_round_trip_position_goals() {
     }
 }
 
-#[test]
-fn a_torn_body_shows_in_the_residual() {
+fn a_torn_body_shows_in_the_residual_on(chains: Vec<Chain>) {
     let mut rng = common::rng(53);
-    for chain in chains() {
+    for chain in chains {
         if chain.kind == ChainKind::Spherical {
             continue;
         }
@@ -222,10 +227,9 @@ fn a_torn_body_shows_in_the_residual() {
     }
 }
 
-#[test]
-fn align_anchors_undoes_a_rigid_motion() {
+fn align_anchors_undoes_a_rigid_motion_on(chains: Vec<Chain>) {
     let mut rng = common::rng(59);
-    for chain in chains() {
+    for chain in chains {
         let kind = if chain.kind == ChainKind::Spherical {
             GoalKind::Aim
         } else {
@@ -281,4 +285,33 @@ fn align_anchors_undoes_a_rigid_motion() {
             chain.name
         );
     }
+}
+
+#[test]
+fn recover_round_trip_pose_goals() {
+    recover_round_trip_pose_goals_on(chains());
+}
+
+#[test]
+fn recover_round_trip_position_goals() {
+    recover_round_trip_position_goals_on(chains());
+}
+
+#[test]
+fn a_torn_body_shows_in_the_residual() {
+    a_torn_body_shows_in_the_residual_on(chains());
+}
+
+#[test]
+fn align_anchors_undoes_a_rigid_motion() {
+    align_anchors_undoes_a_rigid_motion_on(chains());
+}
+
+#[test]
+#[ignore = "needs ../shared"]
+fn recovery_on_the_makers_arms() {
+    recover_round_trip_pose_goals_on(shared_chains());
+    recover_round_trip_position_goals_on(shared_chains());
+    a_torn_body_shows_in_the_residual_on(shared_chains());
+    align_anchors_undoes_a_rigid_motion_on(shared_chains());
 }
