@@ -1,29 +1,19 @@
 //! Collision checks against closed forms, reference scenes and finite
 //! differences.
 
+mod common;
+
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
 use edmik::collision::{
-    Clearance, CollisionModel, CollisionSettings, Contact, Body, resolve_colliders,
+    Body, Clearance, CollisionModel, CollisionSettings, Contact, resolve_colliders,
 };
 use edmik::nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
-use edmik::{Chain, Collider, Obstacle, Shape};
+use edmik::{Chain, Collider, Obstacle, Scene, Shape};
 use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-
-const SHARED: &str = "../shared";
-
-fn shared() -> Option<PathBuf> {
-    let p = Path::new(SHARED);
-    if p.is_dir() {
-        Some(p.to_path_buf())
-    } else {
-        println!("note: {SHARED} is absent, test skipped");
-        None
-    }
-}
 
 /// Distance from `c` to the segment `ab`, independent of parry.
 fn point_segment(c: &Point3<f64>, a: &Point3<f64>, b: &Point3<f64>) -> f64 {
@@ -279,6 +269,35 @@ fn ur10_reference(shared: &Path) -> RefScene {
     }
 }
 
+/// A bundled scene of spheres (its robot carries the reference capsule
+/// model, see `scenes/*.toml`) as a `RefScene`.
+fn bundled_reference(file: &str) -> RefScene {
+    let scene = Scene::load(common::root().join("scenes").join(file)).unwrap();
+    let mut capsules = Vec::new();
+    for (link, l) in scene.chain.links.iter().enumerate() {
+        for c in &l.colliders {
+            let Shape::Segment { a, b, radius } = c.shape else {
+                panic!("{file}: {} has a {:?}", l.name, c.shape)
+            };
+            let (a, b) = (c.origin * Point3::from(a), c.origin * Point3::from(b));
+            capsules.push((link, a, b, radius));
+        }
+    }
+    let spheres = scene
+        .obstacles
+        .iter()
+        .map(|o| match *o {
+            Obstacle::Sphere { center, radius } => (center, radius),
+            ref other => panic!("{file}: {other:?}"),
+        })
+        .collect();
+    RefScene {
+        chain: scene.chain,
+        spheres,
+        capsules,
+    }
+}
+
 impl RefScene {
     fn obstacles(&self) -> Vec<Obstacle> {
         self.spheres
@@ -339,9 +358,9 @@ impl RefScene {
 }
 
 #[test]
+#[ignore = "needs ../shared"]
 fn ur10_reference_scene_agrees_with_closed_form() {
-    let Some(shared) = shared() else { return };
-    let scene = ur10_reference(&shared);
+    let scene = ur10_reference(&common::shared());
     let chain = &scene.chain;
     let model = CollisionModel::new(chain, &scene.obstacles(), &CollisionSettings::default());
 
@@ -375,9 +394,37 @@ fn ur10_reference_scene_agrees_with_closed_form() {
 }
 
 #[test]
+fn ur10_among_a_bundled_scene_agrees_with_closed_form() {
+    // The project's UR10 with the reference capsule model among the cube's
+    // eight spheres: about 14 % of configurations are free (the scene's
+    // notes).
+    let scene = bundled_reference("ur10-cube.toml");
+    let chain = &scene.chain;
+    assert_eq!(scene.capsules.len(), 7);
+    let model = CollisionModel::new(chain, &scene.obstacles(), &CollisionSettings::default());
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let (mut hits, mut misses) = (0, 0);
+    for _ in 0..500 {
+        let q = chain.random_config(&mut rng);
+        let frames = frames_of(chain, &q);
+        let got = model.clearance(chain, &frames).unwrap();
+        scene.check(&frames, &got);
+        if got.distance < 0.0 {
+            hits += 1;
+        } else {
+            misses += 1;
+        }
+    }
+    assert!(
+        hits > 300 && misses > 25,
+        "{hits} colliding, {misses} clear"
+    );
+}
+
+#[test]
+#[ignore = "needs ../shared"]
 fn ur10_known_collision_is_named() {
-    let Some(shared) = shared() else { return };
-    let scene = ur10_reference(&shared);
+    let scene = ur10_reference(&common::shared());
     let chain = &scene.chain;
     let model = CollisionModel::new(chain, &scene.obstacles(), &CollisionSettings::default());
     // Turned toward sphere 0 (centre (−0.109, −0.421, 0.168), radius
@@ -543,8 +590,9 @@ fn contacts_respect_influence_and_agree_with_clearance() {
 }
 
 #[test]
+#[ignore = "needs ../shared"]
 fn puma_without_meshes_falls_back_to_capsules() {
-    let Some(shared) = shared() else { return };
+    let shared = common::shared();
     let mut chain =
         Chain::from_urdf_file(shared.join("robots/puma560.urdf"), "link1", "link7").unwrap();
     let settings = CollisionSettings {
@@ -578,10 +626,9 @@ fn puma_without_meshes_falls_back_to_capsules() {
 }
 
 #[test]
+#[ignore = "needs ../shared"]
 fn fallback_segment_reaches_the_next_joint() {
-    let Some(shared) = shared() else { return };
-    let mut chain =
-        Chain::from_urdf_file(shared.join("robots/ur10.urdf"), "world", "ee_link").unwrap();
+    let mut chain = common::shared_arm("ur10.urdf", "world", "ee_link");
     // The meshes are absent: every link but ee_link (a box) falls back.
     let names = resolve_colliders(&mut chain, &CollisionSettings::default());
     let want: Vec<&str> = chain
@@ -591,6 +638,24 @@ fn fallback_segment_reaches_the_next_joint() {
         .filter(|&n| n != "ee_link")
         .collect();
     assert_eq!(names, want);
+    check_ur10_fallback_segments(&chain);
+}
+
+#[test]
+fn fallback_segments_of_the_project_ur10_reach_the_next_joint() {
+    // The project's UR10 without its capsules: every link falls back.
+    let mut chain = common::ur10();
+    for l in &mut chain.links {
+        l.colliders.clear();
+    }
+    let names = resolve_colliders(&mut chain, &CollisionSettings::default());
+    let want: Vec<&str> = chain.links.iter().map(|l| l.name.as_str()).collect();
+    assert_eq!(names, want);
+    check_ur10_fallback_segments(&chain);
+}
+
+/// The fallback segments of the UR10's arm links end at the next joint.
+fn check_ur10_fallback_segments(chain: &Chain) {
     let b_of = |name: &str| match chain.links[chain.link_index(name).unwrap()].colliders[0].shape {
         Shape::Segment { b, .. } => Vector3::from(b),
         _ => unreachable!(),
@@ -611,10 +676,7 @@ fn fallback_segment_reaches_the_next_joint() {
 }
 
 fn temp_dir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("edmik-collision-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::scratch(&format!("collision-{tag}"))
 }
 
 /// The 12 triangles of the cube [−1, 1]³ plus its centre as a stray vertex.
@@ -838,48 +900,4 @@ fn self_collision_normal_moves_the_first_link_away() {
         // Planar: the z component is degenerate only when the pair overlaps.
         assert!((fd - c.normal).norm() < 1e-5, "{c:?} fd {fd}");
     }
-}
-
-/// Timing of the hot pair; run with `--ignored --nocapture` in release.
-#[test]
-#[ignore]
-fn timing_capsule_ball() {
-    let Some(shared) = shared() else { return };
-    let scene = ur10_reference(&shared);
-    let chain = &scene.chain;
-    let model = CollisionModel::new(chain, &scene.obstacles(), &CollisionSettings::default());
-    let mut rng = ChaCha8Rng::seed_from_u64(3);
-    let frames: Vec<Vec<Isometry3<f64>>> = (0..1000)
-        .map(|_| frames_of(chain, &chain.random_config(&mut rng)))
-        .collect();
-    let rounds = 200;
-    let start = std::time::Instant::now();
-    let mut sum = 0.0;
-    for _ in 0..rounds {
-        for f in &frames {
-            sum += model.clearance(chain, f).unwrap().distance;
-        }
-    }
-    let per_call = start.elapsed().as_secs_f64() / (rounds * frames.len()) as f64;
-    println!(
-        "clearance: {:.0} ns a call, {:.1} ns a pair ({} pairs; checksum {sum:.3})",
-        per_call * 1e9,
-        per_call * 1e9 / model.pair_count() as f64,
-        model.pair_count()
-    );
-    let mut out = Vec::with_capacity(64);
-    let start = std::time::Instant::now();
-    let mut count = 0;
-    for _ in 0..rounds {
-        for f in &frames {
-            model.contacts(chain, f, 0.1, &mut out);
-            count += out.len();
-        }
-    }
-    let per_call = start.elapsed().as_secs_f64() / (rounds * frames.len()) as f64;
-    println!(
-        "contacts: {:.0} ns a call, {:.1} ns a pair ({count} contacts)",
-        per_call * 1e9,
-        per_call * 1e9 / model.pair_count() as f64,
-    );
 }

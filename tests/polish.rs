@@ -1,37 +1,22 @@
 //! Polish (sequential QP with clarabel): convergence, joint limits, contacts,
 //! warm starts, closed form against QP, goal kinds.
 
-use edmik::collision::{Contact, Body};
+mod common;
+
+use edmik::collision::{Body, Contact};
 use edmik::nalgebra::{DMatrix, DVector, Isometry3, Matrix6xX, Point3, Unit, Vector3};
 use edmik::polish::{ContactSource, PolishSettings, Polisher, QpMode};
 use edmik::{Chain, Goal};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-/// The URDF robots of `../shared/robots`, or none (with a note) when absent.
+/// The project's URDF robots (`scenes/robots/`).
 fn urdf_robots() -> Vec<(&'static str, Chain)> {
-    let specs = [
-        ("ur10", "ur10.urdf", "world", "ee_link"),
-        ("panda", "panda.urdf", "panda_link0", "panda_link8"),
-        ("iiwa14", "iiwa14.urdf", "base_link", "tool0"),
-    ];
-    let mut out = Vec::new();
-    for (name, file, base, tip) in specs {
-        let path = format!("../shared/robots/{file}");
-        if !std::path::Path::new(&path).exists() {
-            eprintln!("note: {path} not found, skipping {name}");
-            continue;
-        }
-        out.push((name, Chain::from_urdf_file(&path, base, tip).expect(file)));
-    }
-    out
-}
-
-fn robot(name: &str) -> Option<Chain> {
-    urdf_robots()
-        .into_iter()
-        .find(|(n, _)| *n == name)
-        .map(|(_, c)| c)
+    vec![
+        ("ur10", common::ur10()),
+        ("panda", common::panda()),
+        ("iiwa14", common::iiwa14()),
+    ]
 }
 
 /// Every URDF robot plus built-in chains with some limits.
@@ -179,7 +164,7 @@ fn never_leaves_joint_limits() {
 
 #[test]
 fn panda_asymmetric_limits() {
-    let Some(chain) = robot("panda") else { return };
+    let chain = common::panda();
     // Joint 4 lives in [−3.07, −0.07] and joint 6 in [−0.02, 3.75].
     let l4 = chain.joints[3].limits.unwrap();
     let l6 = chain.joints[5].limits.unwrap();

@@ -156,12 +156,13 @@ fn ur10_expected(q: &[f64]) -> (Vector3<f64>, Matrix3<f64>) {
 
 #[test]
 fn ur10_fk_against_dh() {
-    let Some(chain) = common::ur10() else { return };
+    let chain = common::ur10();
     assert_eq!(chain.dof(), 6);
     // At zero, by hand: x = −(a2 + a3), y = d4 + d6, z = d1 − d5 in base_link.
     let zero = [0.0; 6];
     let by_hand = Vector3::new(0.612 + 0.5723, 0.163941 + 0.0922, 0.1273 - 0.1157);
-    // The file rounds π/2 to 1.57079632679 (error 5e-12 rad): 1e-9 m is ample.
+    // ur_description rounds π/2 to 1.57079632679 (error 5e-12 rad), the
+    // project's copy does not: 1e-9 m is ample for either.
     assert_pose(
         "UR10 at zero (by hand)",
         &chain.fk(&zero),
@@ -216,19 +217,13 @@ fn ur10_fk_against_dh() {
 // 1b. Geometric Jacobian against finite differences of FK
 
 fn chains_for_jacobian() -> Vec<Chain> {
-    let mut v = vec![Chain::planar(5), Chain::spherical(3)];
-    for c in [
+    vec![
+        Chain::planar(5),
+        Chain::spherical(3),
         common::ur10(),
         common::panda(),
         common::iiwa14(),
-        common::arm("kinova_jaco2.urdf", "base", "j2s6s200_end_effector"),
     ]
-    .into_iter()
-    .flatten()
-    {
-        v.push(c);
-    }
-    v
 }
 
 /// Rotation vector (world frame) of the small rotation `a · bᵀ`, from its
@@ -245,9 +240,24 @@ fn rotvec(a: &Matrix3<f64>, b: &Matrix3<f64>) -> Vector3<f64> {
 
 #[test]
 fn jacobian_matches_finite_differences() {
+    jacobian_matches_finite_differences_on(chains_for_jacobian());
+}
+
+#[test]
+#[ignore = "needs ../shared"]
+fn jacobian_matches_finite_differences_on_the_jaco2() {
+    // Continuous joints, limits that exclude 0.
+    jacobian_matches_finite_differences_on(vec![common::shared_arm(
+        "kinova_jaco2.urdf",
+        "base",
+        "j2s6s200_end_effector",
+    )]);
+}
+
+fn jacobian_matches_finite_differences_on(chains: Vec<Chain>) {
     let mut rng = common::rng(11);
     let h = 1e-6;
-    for chain in chains_for_jacobian() {
+    for chain in chains {
         let n = chain.dof();
         let mut frames = vec![Isometry3::identity(); n + 1];
         let mut jac = Matrix6xX::zeros(n);
@@ -320,7 +330,7 @@ fn jacobian_matches_finite_differences() {
 // ---------------------------------------------------------------------------
 // 7. Loading every bundled URDF, and clear errors
 
-/// The table of `/work/shared/robots/SOURCES.md`: file, base, tip, DOF, and
+/// The table of `../shared/robots/SOURCES.md`: file, base, tip, DOF, and
 /// the limits it lists (`None` = continuous), rounded as printed there.
 type Row = (
     &'static str,
@@ -469,11 +479,60 @@ fn sources_table() -> Vec<Row> {
 }
 
 #[test]
+#[ignore = "needs ../shared"]
 fn every_shared_urdf_loads_as_its_table_says() {
-    let Some(dir) = common::robots() else { return };
-    let table = sources_table();
+    check_table(&common::shared_robots(), sources_table(), "SOURCES.md");
+}
+
+/// The project's robots (`scenes/robots/`) with the limits their headers
+/// give (the iiwa 14's in degrees).
+fn project_table() -> Vec<Row> {
+    let tau = 2.0 * PI;
+    let panda = vec![
+        sym(2.8973),
+        sym(1.7628),
+        sym(2.8973),
+        Some((-3.0718, -0.0698)),
+        sym(2.8973),
+        Some((-0.0175, 3.7525)),
+        sym(2.8973),
+    ];
+    let iiwa = [170.0, 120.0, 170.0, 120.0, 170.0, 120.0, 175.0f64];
+    vec![
+        (
+            "ur10.urdf",
+            "world",
+            "ee_link",
+            6,
+            vec![sym(tau), sym(tau), sym(PI), sym(tau), sym(tau), sym(tau)],
+        ),
+        (
+            "ur10.urdf",
+            "world",
+            "tool0",
+            6,
+            vec![sym(tau), sym(tau), sym(PI), sym(tau), sym(tau), sym(tau)],
+        ),
+        ("panda.urdf", "panda_link0", "panda_link8", 7, panda),
+        (
+            "iiwa14.urdf",
+            "base_link",
+            "tool0",
+            7,
+            iiwa.iter().map(|d| sym(d.to_radians())).collect(),
+        ),
+    ]
+}
+
+#[test]
+fn every_project_urdf_loads_as_its_header_says() {
+    check_table(&common::robots(), project_table(), "the header");
+}
+
+/// Every URDF in `dir` is in `table`, and loads as the table says.
+fn check_table(dir: &std::path::Path, table: Vec<Row>, source: &str) {
     // Every URDF in the folder is in the table (a new file needs a row).
-    let mut files: Vec<String> = std::fs::read_dir(&dir)
+    let mut files: Vec<String> = std::fs::read_dir(dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .filter(|f| f.ends_with(".urdf"))
@@ -482,7 +541,7 @@ fn every_shared_urdf_loads_as_its_table_says() {
     for f in &files {
         assert!(
             table.iter().any(|r| r.0 == f),
-            "{f} is not in the SOURCES.md table of this test"
+            "{f} is not in the table of this test ({source})"
         );
     }
     for (file, base, tip, dof, limits) in table {
@@ -512,13 +571,13 @@ fn every_shared_urdf_loads_as_its_table_says() {
                 (None, None) => {}
                 (Some(l), Some((lo, hi))) => assert!(
                     (l.lower - lo).abs() < 1e-4 && (l.upper - hi).abs() < 1e-4,
-                    "{file}: joint {j} `{}` limits [{}, {}], SOURCES.md says [{lo}, {hi}]",
+                    "{file}: joint {j} `{}` limits [{}, {}], {source} says [{lo}, {hi}]",
                     joint.name,
                     l.lower,
                     l.upper
                 ),
                 (got, want) => panic!(
-                    "{file}: joint {j} `{}` limits {got:?}, SOURCES.md says {want:?}",
+                    "{file}: joint {j} `{}` limits {got:?}, {source} says {want:?}",
                     joint.name
                 ),
             }
@@ -540,11 +599,12 @@ fn every_shared_urdf_loads_as_its_table_says() {
 }
 
 #[test]
+#[ignore = "needs ../shared"]
 fn panda_flange_and_hand_differ_by_the_hand_joint() {
     // panda_hand hangs off panda_link8 by a fixed joint (rpy 0 0 −π/4 in the
-    // franka_description): same position, turned about z by −π/4.
-    let Some(dir) = common::robots() else { return };
-    let f = dir.join("panda.urdf");
+    // franka_description): same position, turned about z by −π/4. (The
+    // project's Panda has no hand.)
+    let f = common::shared_robots().join("panda.urdf");
     let flange = Chain::from_urdf_file(&f, "panda_link0", "panda_link8").unwrap();
     let hand = Chain::from_urdf_file(&f, "panda_link0", "panda_hand").unwrap();
     let q = [0.1, -0.4, 0.3, -2.0, 0.2, 1.5, -0.6];
@@ -558,13 +618,13 @@ fn panda_flange_and_hand_differ_by_the_hand_joint() {
     );
 }
 
-fn panda_path() -> Option<std::path::PathBuf> {
-    common::robots().map(|d| d.join("panda.urdf"))
+fn panda_path() -> std::path::PathBuf {
+    common::robots().join("panda.urdf")
 }
 
 #[test]
 fn missing_link_is_named() {
-    let Some(f) = panda_path() else { return };
+    let f = panda_path();
     for (base, tip) in [("panda_link0", "no_such_link"), ("nowhere", "panda_link8")] {
         let err = Chain::from_urdf_file(&f, base, tip).unwrap_err();
         let missing = if base == "nowhere" { base } else { tip };
@@ -587,11 +647,13 @@ fn missing_link_is_named() {
 
 #[test]
 fn tip_not_below_base_is_an_error() {
-    let Some(f) = panda_path() else { return };
-    // Reversed, and two siblings.
-    for (base, tip) in [
-        ("panda_link8", "panda_link0"),
-        ("panda_leftfinger", "panda_rightfinger"),
+    // Reversed on the Panda, and two branches of the UR10 (`base` hangs off
+    // `base_link`, `tool0` off `wrist_3_link`).
+    let ur10 = common::robots().join("ur10.urdf");
+    for (f, base, tip) in [
+        (panda_path(), "panda_link8", "panda_link0"),
+        (ur10.clone(), "base", "tool0"),
+        (ur10, "tool0", "base"),
     ] {
         let err = Chain::from_urdf_file(&f, base, tip).unwrap_err();
         assert!(
@@ -604,8 +666,12 @@ fn tip_not_below_base_is_an_error() {
 }
 
 #[test]
+#[ignore = "needs ../shared"]
 fn prismatic_joint_on_the_chain_is_named() {
-    let Some(f) = panda_path() else { return };
+    // The makers' Panda, with its fingers (the project's has none; a
+    // prismatic joint in a file of the test's own is checked below, in
+    // `errors_from_text_name_the_item`).
+    let f = common::shared_robots().join("panda.urdf");
     let err = Chain::from_urdf_file(&f, "panda_link0", "panda_leftfinger").unwrap_err();
     match &err {
         Error::UnsupportedJoint { joint, kind, .. } => {
@@ -643,7 +709,7 @@ const TINY: &str = r#"<?xml version="1.0"?>
 
 #[test]
 fn errors_from_text_name_the_item() {
-    // Works without ../shared: a small URDF in the test.
+    // A small URDF in the test.
     let ok = Chain::from_urdf_text(TINY, "a", "b", "<string>").unwrap();
     assert_eq!(ok.dof(), 1);
     assert!((ok.fk(&[0.5]).translation.vector - Vector3::new(0.0, 0.0, 1.0)).norm() < 1e-15);
@@ -667,7 +733,7 @@ fn errors_from_text_name_the_item() {
 
 #[test]
 fn malformed_xml_names_the_file() {
-    let dir = std::env::temp_dir().join(format!("edmik-core-tests-{}", std::process::id()));
+    let dir = common::scratch("core-tests");
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("broken_robot.urdf");
     std::fs::write(&path, "<robot name=\"x\"><link name=\"a\"></robot").unwrap();
@@ -680,7 +746,7 @@ fn malformed_xml_names_the_file() {
 
 #[test]
 fn missing_file_is_an_io_error_naming_it() {
-    let path = std::env::temp_dir().join("edmik-no-such-dir/no_such_robot.urdf");
+    let path = common::scratch("no-file").join("edmik-no-such-dir/no_such_robot.urdf");
     let err = Chain::from_urdf_file(&path, "a", "b").unwrap_err();
     assert!(matches!(err, Error::Io { .. }), "{err:?}");
     assert!(err.to_string().contains("no_such_robot.urdf"), "{err}");
@@ -710,7 +776,7 @@ fn wrapped(x: f64) -> f64 {
 fn a_flip_mirrors_one_axis_and_keeps_the_tip() {
     // The UR10's elbow (parallel neighbour axes) and the spherical chain's
     // joints (neighbour axes meeting in one point), the planar chain's.
-    let ur10 = Chain::from_urdf_file("scenes/robots/ur10.urdf", "world", "ee_link").unwrap();
+    let ur10 = common::ur10();
     let mut rng = common::rng(31);
     for chain in [ur10, Chain::planar(5), Chain::spherical(3)] {
         let n = chain.dof();
@@ -772,7 +838,7 @@ fn the_ur10_elbow_flip_negates_the_elbow_angle() {
     // With its arm straight at zero, the UR's elbow flip is the closed form
     // θ3 → −θ3, and the shoulder lift θ2 turns (by twice the angle between
     // the upper arm and the line from shoulder to wrist).
-    let chain = Chain::from_urdf_file("scenes/robots/ur10.urdf", "world", "ee_link").unwrap();
+    let chain = common::ur10();
     assert_eq!(chain.flippable(), vec![2]);
     let mut frames = vec![Isometry3::identity(); 7];
     let mut rng = common::rng(32);
@@ -788,11 +854,16 @@ fn the_ur10_elbow_flip_negates_the_elbow_angle() {
 
 #[test]
 fn a_flip_turns_angles_into_the_limits_where_a_whole_turn_can() {
-    // The UR10 with ±π ranges: an angle the flip pushes past π comes back a
-    // whole turn lower; only where no whole turn fits does it stay outside.
-    let Some(chain) = common::arm("ur10_joint_limited.urdf", "world", "ee_link") else {
-        return;
-    };
+    // The UR10 with ±π ranges (as in ur_description's joint-limited UR10):
+    // an angle the flip pushes past π comes back a whole turn lower; only
+    // where no whole turn fits does it stay outside.
+    let mut chain = common::ur10();
+    chain.set_symmetric_limits(&[PI; 6]);
+    assert!(chain.joints.iter().all(|j| j.limits
+        == Some(edmik::Limits {
+            lower: -PI,
+            upper: PI
+        })));
     let mut frames = vec![Isometry3::identity(); 7];
     let mut rng = common::rng(33);
     let (mut turned, mut outside) = (0, 0);
@@ -819,9 +890,21 @@ fn a_flip_turns_angles_into_the_limits_where_a_whole_turn_can() {
 }
 
 #[test]
-fn flippable_joints_of_the_makers_arms() {
+fn flippable_joints_of_the_project_arms() {
     assert_eq!(Chain::planar(5).flippable(), vec![1, 2, 3]);
     assert_eq!(Chain::planar(2).flippable(), Vec::<usize>::new());
+    // The UR10's elbow (parallel neighbours); the iiwa's shoulder and elbow
+    // axes miss each other by 0.44 mm (the project's copy keeps its makers'
+    // offsets), so only its wrist flips exactly; the Panda's shoulder axes
+    // meet, its elbow is offset.
+    assert_eq!(common::ur10().flippable(), vec![2]);
+    assert_eq!(common::iiwa14().flippable(), vec![5]);
+    assert_eq!(common::panda().flippable(), vec![1]);
+}
+
+#[test]
+#[ignore = "needs ../shared"]
+fn flippable_joints_of_the_makers_arms() {
     // Spherical wrists flip their fifth joint; the iiwa's shoulder and elbow
     // axes miss each other by 0.44 mm in its makers' file, so only its wrist
     // flips exactly; the Panda's shoulder axes meet, its elbow is offset.
@@ -839,9 +922,7 @@ fn flippable_joints_of_the_makers_arms() {
         ("iiwa14.urdf", "base_link", "tool0", vec![5]),
         ("panda.urdf", "panda_link0", "panda_link8", vec![1]),
     ] {
-        let Some(chain) = common::arm(file, base, tip) else {
-            continue;
-        };
+        let chain = common::shared_arm(file, base, tip);
         assert_eq!(chain.flippable(), flips, "{file}");
     }
 }
