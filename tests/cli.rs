@@ -1,6 +1,8 @@
 //! The `edmik` binary: its JSON fields are a contract, bad input is a clear
 //! error with a non-zero exit status, and a bad scene does not stop a batch.
 
+mod common;
+
 use std::process::Command;
 
 fn edmik(args: &[&str]) -> (i32, String, String) {
@@ -64,7 +66,7 @@ fn table_json_has_the_documented_fields() {
 
 #[test]
 fn batch_json_has_the_documented_fields_and_a_bad_scene_does_not_stop_it() {
-    let dir = std::env::temp_dir().join(format!("edmik-cli-{}", std::process::id()));
+    let dir = common::scratch("cli");
     std::fs::create_dir_all(&dir).unwrap();
     let bad = dir.join("bad.toml");
     std::fs::write(&bad, "[robot]\nbuiltin = \"planar-10\"\ncolour = 3\n").unwrap();
@@ -263,11 +265,51 @@ fn bad_input_names_the_file_and_what_is_wrong() {
     ]);
     assert_eq!(code, 2);
     assert!(err.contains("hand") && err.contains("ur10.urdf"), "{err}");
-    let shared = std::path::Path::new("../shared/robots/panda.urdf");
-    if !shared.exists() {
-        eprintln!("note: ../shared/robots absent; prismatic-joint check skipped");
-        return;
-    }
+    // A prismatic joint on the way to the tip.
+    let dir = common::scratch("cli-prismatic");
+    std::fs::create_dir_all(&dir).unwrap();
+    let urdf = dir.join("slider.urdf");
+    std::fs::write(
+        &urdf,
+        r#"<robot name="slider">
+  <link name="a"/><link name="b"/><link name="c"/>
+  <joint name="turn" type="revolute">
+    <parent link="a"/><child link="b"/><origin xyz="0 0 1"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/>
+  </joint>
+  <joint name="slide" type="prismatic">
+    <parent link="b"/><child link="c"/><origin xyz="1 0 0"/><axis xyz="1 0 0"/>
+    <limit lower="0" upper="1" effort="1" velocity="1"/>
+  </joint>
+</robot>"#,
+    )
+    .unwrap();
+    let (code, _, err) = edmik(&[
+        "solve",
+        "--urdf",
+        urdf.to_str().unwrap(),
+        "--base",
+        "a",
+        "--tip",
+        "c",
+        "--position",
+        "1,0,1",
+    ]);
+    std::fs::remove_dir_all(&dir).ok();
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("slide") && err.contains("prismatic") && err.contains("slider.urdf"),
+        "{err}"
+    );
+}
+
+#[test]
+#[ignore = "needs ../shared"]
+fn the_makers_panda_fingers_are_bad_input() {
+    assert!(
+        std::path::Path::new("../shared/robots/panda.urdf").exists(),
+        "this test needs ../shared/robots"
+    );
     let (code, _, err) = edmik(&[
         "solve",
         "--urdf",
@@ -331,11 +373,48 @@ fn attempts_and_time_budget_override_the_scenes_options() {
 }
 
 #[test]
-fn free_space_rows_count_first_attempts_apart_from_restarts() {
-    if !std::path::Path::new("../shared/robots/puma560.urdf").exists() {
-        eprintln!("note: ../shared/robots is absent; skipping this test");
-        return;
+fn attempts_and_threads_of_zero_are_bad_input() {
+    for args in [
+        &["batch", "scenes/planar-10-spheres.toml", "--attempts", "0"][..],
+        &["batch", "scenes/planar-10-spheres.toml", "--threads", "0"][..],
+        &["table", "--rows", "planar-10", "--attempts", "0"][..],
+    ] {
+        let (code, out, err) = edmik(args);
+        assert_eq!(code, 2, "{args:?}: {out}{err}");
+        assert!(out.is_empty(), "{args:?}: {out}");
+        let flag = args[args.len() - 2];
+        assert!(err.contains(flag) && err.contains('0'), "{args:?}: {err}");
     }
+}
+
+#[test]
+fn free_space_rows_count_first_attempts_apart_from_restarts() {
+    // The project's Panda: about one goal in eight needs a restart.
+    let (code, out, err) = edmik(&[
+        "table",
+        "--suite",
+        "free-space",
+        "--robots",
+        "scenes/robots",
+        "--rows",
+        "panda",
+        "--trials",
+        "60",
+        "--attempts",
+        "5",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    check_first_attempts(&json(&out)["rows"][0]);
+}
+
+#[test]
+#[ignore = "needs ../shared"]
+fn free_space_rows_count_first_attempts_apart_from_restarts_on_the_puma560() {
+    assert!(
+        std::path::Path::new("../shared/robots/puma560.urdf").exists(),
+        "this test needs ../shared/robots"
+    );
     let (code, out, err) = edmik(&[
         "table",
         "--suite",
@@ -349,14 +428,18 @@ fn free_space_rows_count_first_attempts_apart_from_restarts() {
         "--json",
     ]);
     assert_eq!(code, 0, "{err}");
-    let row = json(&out)["rows"][0].clone();
+    check_first_attempts(&json(&out)["rows"][0]);
+}
+
+fn check_first_attempts(row: &serde_json::Value) {
+    let row = row.clone();
     assert_eq!(row["start"], "default");
     let (first, success) = (
         row["first_attempt_rate"].as_f64().unwrap(),
         row["success_rate"].as_f64().unwrap(),
     );
     let attempts = row["mean_attempts"].as_f64().unwrap();
-    // PUMA 560 needs a restart for about one goal in six.
+    // The PUMA 560 needs a restart for about one goal in six.
     assert!(attempts > 1.0, "{row}");
     assert!(first < success, "{row}");
     // A success here is precise.

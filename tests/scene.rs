@@ -1,5 +1,7 @@
 //! Scene files, bundled scenes and bundled robots.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use edmik::nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
@@ -16,17 +18,6 @@ fn scenes_dir() -> PathBuf {
 
 fn robots_dir() -> PathBuf {
     scenes_dir().join("robots")
-}
-
-/// `/work/shared`, beside the worktree, when it is there.
-fn shared() -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared");
-    if p.join("robots").is_dir() {
-        Some(p)
-    } else {
-        println!("note: {} is absent; skipping the comparison", p.display());
-        None
-    }
 }
 
 fn bundled() -> Vec<PathBuf> {
@@ -393,7 +384,10 @@ fn bad_values_name_their_field() {
     let m = err(&with_ur10(&format!(
         "{sphere}{sphere}[[obstacles]]\ncenter = [1, 0, 0]\nradius = -1\n"
     )));
-    assert_eq!(m, "obstacles[2].radius: must be positive, got -1");
+    assert_eq!(
+        m,
+        "obstacles[2].radius: must be positive and at most 1000000 m, got -1"
+    );
     let cases: &[(&str, &[&str])] = &[
         (
             "[[obstacles]]\ncenter = [1, 0, nan]\nradius = 1\n",
@@ -417,7 +411,7 @@ fn bad_values_name_their_field() {
         ),
         (
             "[[obstacles]]\ncenter = [1, 0]\nradius = 1\n",
-            &["length 3"],
+            &["obstacles[0].center", "3 numbers", "got 2"],
         ),
         (
             "[[goals]]\nposition = [1, 0, 0]\nquaternion = [0, 0, 0, 0]\n",
@@ -437,7 +431,15 @@ fn bad_values_name_their_field() {
             &["random_goals.count", "at least 1, got 0"],
         ),
         ("[options]\nmargin = -0.1\n", &["options.margin"]),
-        ("[options]\nrestarts = 0\n", &["options.restarts"]),
+        // `restarts` is the older name of `attempts`.
+        (
+            "[options]\nattempts = 0\n",
+            &["options.attempts", "at least 1"],
+        ),
+        (
+            "[options]\nrestarts = 0\n",
+            &["options.attempts", "at least 1"],
+        ),
         (
             "[options]\ntime_budget_ms = 0\n",
             &["options.time_budget_ms", "positive"],
@@ -488,7 +490,7 @@ fn robot_errors() {
 
 #[test]
 fn syntax_errors_name_the_file_and_line() {
-    let dir = std::env::temp_dir().join(format!("edmik-scene-test-{}", std::process::id()));
+    let dir = common::scratch("scene-test");
     std::fs::create_dir_all(&dir).unwrap();
     let bad = dir.join("broken.toml");
     std::fs::write(&bad, "[robot\nbuiltin = \"planar-3\"\n").unwrap();
@@ -564,7 +566,7 @@ fn goals_and_obstacles_read_as_written() {
         s.options,
         SceneOptions {
             margin: 0.02,
-            restarts: 7,
+            attempts: 7,
             time_budget_ms: 2.5,
             seed: 9,
             self_collision: true
@@ -574,6 +576,14 @@ fn goals_and_obstacles_read_as_written() {
         s.options.time_budget(),
         std::time::Duration::from_micros(2500)
     );
+    // `attempts`, and `restarts` (above) as its older name.
+    let s = Scene::from_toml_str(
+        &with_ur10("[options]\nattempts = 3\n"),
+        "attempts.toml",
+        &scenes_dir(),
+    )
+    .unwrap();
+    assert_eq!(s.options.attempts, 3);
 }
 
 #[test]
@@ -642,7 +652,7 @@ fn json_and_toml_give_the_same_scene() {
         }
     }
     // And through a file, with detection.
-    let dir = std::env::temp_dir().join(format!("edmik-scene-json-{}", std::process::id()));
+    let dir = common::scratch("scene-json");
     std::fs::create_dir_all(&dir).unwrap();
     let f = dir.join("planar.json");
     std::fs::write(
@@ -673,9 +683,9 @@ fn json_and_toml_give_the_same_scene() {
 // Reference scenes
 
 #[test]
+#[ignore = "needs ../shared"]
 fn reference_scenes_load() {
-    let Some(shared) = shared() else { return };
-    let dir = shared.join("scenes-reference");
+    let dir = common::shared().join("scenes-reference");
     let spheres = dir.join("spheres-v1.json");
     assert_eq!(
         FileKind::detect(&spheres).unwrap(),
@@ -780,7 +790,7 @@ fn reference_scenes_load() {
     }
 
     // A robot file that is nowhere.
-    let tmp = std::env::temp_dir().join(format!("edmik-ref-{}", std::process::id()));
+    let tmp = common::scratch("ref");
     std::fs::create_dir_all(&tmp).unwrap();
     let f = tmp.join("r.json");
     std::fs::write(
@@ -841,10 +851,14 @@ fn bundled_ur10_matches_ur_description() {
             "joint {i}"
         );
     }
-    let Some(shared) = shared() else { return };
+}
+
+#[test]
+#[ignore = "needs ../shared"]
+fn bundled_ur10_fk_matches_ur_description() {
     for tip in ["ee_link", "tool0", "wrist_2_link"] {
         let ours = Chain::from_urdf_file(robots_dir().join("ur10.urdf"), "world", tip).unwrap();
-        let theirs = Chain::from_urdf_file(shared.join("robots/ur10.urdf"), "world", tip).unwrap();
+        let theirs = common::shared_arm("ur10.urdf", "world", tip);
         fk_agrees(&ours, &theirs, &format!("ur10 → {tip}"));
     }
 }
@@ -859,9 +873,14 @@ fn bundled_iiwa14_matches_kuka_description() {
         assert!((l.upper - f64::to_radians(d)).abs() < 1e-10 && (l.lower + l.upper).abs() < 1e-12);
     }
     assert!((ours.reach() - (0.36 + 0.42 + 0.40 + 0.126)).abs() < 1e-6);
-    let Some(shared) = shared() else { return };
-    let theirs =
-        Chain::from_urdf_file(shared.join("robots/iiwa14.urdf"), "base_link", "tool0").unwrap();
+}
+
+#[test]
+#[ignore = "needs ../shared"]
+fn bundled_iiwa14_fk_matches_kuka_description() {
+    let ours =
+        Chain::from_urdf_file(robots_dir().join("iiwa14.urdf"), "base_link", "tool0").unwrap();
+    let theirs = common::shared_arm("iiwa14.urdf", "base_link", "tool0");
     fk_agrees(&ours, &theirs, "iiwa14 → tool0");
 }
 
@@ -886,13 +905,18 @@ fn bundled_panda_matches_franka_description() {
         let l = j.limits.unwrap();
         assert_eq!((l.lower, l.upper), (lo, hi), "{}", j.name);
     }
-    let Some(shared) = shared() else { return };
-    let theirs = Chain::from_urdf_file(
-        shared.join("robots/panda.urdf"),
+}
+
+#[test]
+#[ignore = "needs ../shared"]
+fn bundled_panda_fk_and_limits_match_franka_description() {
+    let ours = Chain::from_urdf_file(
+        robots_dir().join("panda.urdf"),
         "panda_link0",
         "panda_link8",
     )
     .unwrap();
+    let theirs = common::shared_arm("panda.urdf", "panda_link0", "panda_link8");
     fk_agrees(&ours, &theirs, "panda → panda_link8");
     for (a, b) in ours.joints.iter().zip(&theirs.joints) {
         assert_eq!(a.limits, b.limits, "{}", a.name);
@@ -930,8 +954,8 @@ fn covering_spheres_contain_the_box() {
         for max_radius in [0.05, 0.1, 0.3, 1e-4, 0.0] {
             let balls = o.covering_spheres(max_radius);
             assert_eq!(balls, o.covering_spheres(max_radius), "deterministic");
-            assert!(balls.len() <= edmik::scene::MAX_COVERING_SPHERES);
-            if max_radius >= 0.05 && 2 * balls.len() < edmik::scene::MAX_COVERING_SPHERES {
+            assert!(balls.len() <= edmik::obstacle::MAX_COVERING_SPHERES);
+            if max_radius >= 0.05 && 2 * balls.len() < edmik::obstacle::MAX_COVERING_SPHERES {
                 assert!(balls.iter().all(|b| b.1 <= max_radius + 1e-12));
             }
             let mut points: Vec<Vector3<f64>> = Vec::new();
