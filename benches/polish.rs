@@ -2,7 +2,7 @@
 //! closed-form fast path (`QpMode::Auto`) takes every step, and about 0.3 rad
 //! off per joint, where the trust box holds steps back and `Auto` solves them
 //! on a guessed active set; each against clarabel on every step
-//! (`QpMode::Always`).
+//! (`QpMode::Always`). Robots from the project's `scenes/robots/`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use edmik::polish::{PolishSettings, Polisher, QpMode};
@@ -54,11 +54,8 @@ fn bench(c: &mut Criterion) {
         ("panda", "panda.urdf", "panda_link0", "panda_link8"),
     ];
     for (name, file, base, tip) in robots {
-        let path = format!("../shared/robots/{file}");
-        let Ok(chain) = Chain::from_urdf_file(&path, base, tip) else {
-            eprintln!("note: {path} not found, skipping {name}");
-            continue;
-        };
+        let path = format!("scenes/robots/{file}");
+        let chain = Chain::from_urdf_file(&path, base, tip).expect("bundled URDF");
         let near = cases(&chain, 64, 0.02, |p, o| {
             (0.005..0.015).contains(&p) && o < 0.06
         });

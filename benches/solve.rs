@@ -3,14 +3,12 @@
 //! per-iteration cost of the Riemannian solver against the number of known
 //! distances (planar-10/100/1000), and a planner's warm start.
 //!
-//! `cargo bench --bench solve`; robots from `scenes/robots/` (bundled) and,
-//! for the extra rows, `../shared/robots/` (skipped with a note if absent).
+//! `cargo bench --bench solve`; robots from the project's `scenes/robots/`.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use edmik::eval::goal_of;
-use edmik::graph::{GoalKind, Graph, GraphSettings};
+use edmik::graph::{Graph, GraphSettings};
 use edmik::riemannian::{Cost, Linearization};
-use edmik::{Chain, Goal, Settings, Solver};
+use edmik::{Chain, Config, Goal, GoalKind, Options, Solver};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
@@ -20,7 +18,7 @@ use std::time::Duration;
 fn goals(chain: &Chain, n: usize, seed: u64) -> Vec<Goal> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     (0..n)
-        .map(|_| goal_of(chain, &chain.random_config(&mut rng)))
+        .map(|_| Goal::reached_in_full(chain, &chain.random_config(&mut rng)))
         .collect()
 }
 
@@ -54,10 +52,9 @@ fn rows() -> Vec<(String, Chain)> {
         ("panda", "panda.urdf", "panda_link0", "panda_link8"),
         ("iiwa14", "iiwa14.urdf", "base_link", "tool0"),
     ] {
-        match Chain::from_urdf_file(format!("../shared/robots/{file}"), base, tip) {
-            Ok(c) => out.push((name.to_string(), c)),
-            Err(_) => eprintln!("note: ../shared/robots/{file} not found; row {name} skipped"),
-        }
+        let chain = Chain::from_urdf_file(format!("scenes/robots/{file}"), base, tip)
+            .expect("bundled URDF");
+        out.push((name.to_string(), chain));
     }
     out
 }
@@ -71,17 +68,23 @@ fn solve_rows(c: &mut Criterion) {
         let goals = goals(&chain, 32, 1);
         // The table's protocol: one attempt from the zero configuration.
         let zero = chain.neutral();
-        let one = Settings {
-            max_attempts: 1,
-            ..Settings::default()
-        };
-        let mut solver = Solver::new(chain, one);
+        let mut solver = Solver::new(chain, Config::default()).expect("default config");
+        solver
+            .set_options(Options {
+                max_attempts: 1,
+                ..Options::default()
+            })
+            .expect("one attempt");
         solver.prepare(&goals[0]);
         let mut i = 0;
         group.bench_function(BenchmarkId::new("row", &name), |b| {
             b.iter(|| {
                 i = (i + 1) % goals.len();
-                black_box(solver.solve_from(&goals[i], &zero))
+                black_box(
+                    solver
+                        .solve_from(&goals[i], &zero)
+                        .expect("a start per joint"),
+                )
             })
         });
     }
@@ -194,12 +197,24 @@ fn warm_start(c: &mut Criterion) {
         );
         cases.push((q, Goal::Pose(moved)));
     }
-    let mut solver = Solver::new(chain, Settings::default());
+    // Up to 20 attempts where polish alone does not do (the library's
+    // default was 20 when the figures in docs/results.md were measured).
+    let mut solver = Solver::new(chain, Config::default()).expect("default config");
+    solver
+        .set_options(Options {
+            max_attempts: 20,
+            ..Options::default()
+        })
+        .expect("20 attempts");
     let mut i = 0;
     c.bench_function("warm_start/ur10 1cm 0.05rad", |b| {
         b.iter(|| {
             i = (i + 1) % cases.len();
-            black_box(solver.track(&cases[i].1, &cases[i].0))
+            black_box(
+                solver
+                    .track(&cases[i].1, &cases[i].0)
+                    .expect("a start per joint"),
+            )
         })
     });
 }

@@ -10,7 +10,7 @@ use std::f64::consts::PI;
 use std::path::Path;
 
 use edmik::eval::{self, RowSpec};
-use edmik::{Chain, Continuation, Goal, Settings, Solver, Status};
+use edmik::{Chain, Config, Continuation, Goal, Options, Solver, Status};
 
 /// Solved and all goals per 30° bin of the angle about the base z axis
 /// between the goal's position and the tip of `start`.
@@ -19,17 +19,26 @@ fn by_direction(
     continuation: Continuation,
     start: &dyn Fn(&Chain) -> Vec<f64>,
 ) -> [(usize, usize); 6] {
-    let settings = Settings {
-        max_attempts: 1,
+    let config = Config {
         continuation,
-        ..Settings::default()
+        ..Config::default()
     };
-    let mut solver = Solver::new(spec.chain.clone(), settings.clone());
+    let build = |chain: &Chain| {
+        let mut solver = Solver::new(chain.clone(), config.clone()).expect("a valid config");
+        solver
+            .set_options(Options {
+                max_attempts: 1,
+                ..Options::default()
+            })
+            .expect("one attempt");
+        solver
+    };
+    let mut solver = build(&spec.chain);
     let mut bins = [(0, 0); 6];
     let seed = eval::row_seed(0, spec);
     eval::for_each_trial(spec, 1000, seed, |chain, new_limits, goal: &Goal| {
         if new_limits {
-            solver = Solver::new(chain.clone(), settings.clone());
+            solver = build(chain);
         }
         let q0 = start(chain);
         let tip = chain.fk(&q0).translation.vector;
@@ -37,7 +46,8 @@ fn by_direction(
         let turn = (p.y.atan2(p.x) - tip.y.atan2(tip.x)).rem_euclid(2.0 * PI);
         let angle = turn.min(2.0 * PI - turn);
         let bin = &mut bins[((angle / PI * 6.0) as usize).min(5)];
-        bin.0 += usize::from(solver.solve_from(goal, &q0).status == Status::Solved);
+        let sol = solver.solve_from(goal, &q0).expect("a start per joint");
+        bin.0 += usize::from(sol.status == Status::Solved);
         bin.1 += 1;
     });
     bins
@@ -52,7 +62,9 @@ fn print(label: &str, bins: &[(usize, usize); 6]) {
 }
 
 fn main() -> edmik::Result<()> {
-    let robots = Path::new("../shared/robots");
+    // The project's Panda: the same model and limits as the makers' file in
+    // `../shared/robots` (so the same goals as `edmik table`).
+    let robots = Path::new("scenes/robots");
     let (rows, notes) = eval::table_rows(Path::new("scenes/robots/ur10.urdf"), Some(robots))?;
     for note in notes {
         eprintln!("note: {note}");

@@ -7,7 +7,7 @@
 //! `cargo run --release --example track`
 
 use edmik::nalgebra::{Isometry3, Unit, UnitQuaternion, Vector3};
-use edmik::{Chain, Goal, Settings, Solver, Status};
+use edmik::{Chain, Config, Goal, Options, Solver, Status};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -24,7 +24,13 @@ fn summary(label: &str, mut times: Vec<f64>, warm: usize, total: usize) {
 
 fn main() -> edmik::Result<()> {
     let chain = Chain::from_urdf_file("scenes/robots/ur10.urdf", "world", "ee_link")?;
-    let mut solver = Solver::new(chain.clone(), Settings::default());
+    let mut solver = Solver::new(chain.clone(), Config::default())?;
+    // Up to 20 attempts where polish alone does not do (the library's
+    // default was 20 when the figures in docs/results.md were measured).
+    solver.set_options(Options {
+        max_attempts: 20,
+        ..Options::default()
+    })?;
 
     let mut q = vec![0.2, -1.0, 1.2, -0.4, 0.8, 0.1];
     let start = chain.fk(&q);
@@ -36,7 +42,7 @@ fn main() -> edmik::Result<()> {
                 .into(),
             UnitQuaternion::from_euler_angles(0.2 * t.sin(), 0.0, 0.0) * start.rotation,
         ));
-        let sol = solver.track(&goal, &q);
+        let sol = solver.track(&goal, &q)?;
         if sol.status == Status::Solved {
             times.push(sol.time.as_secs_f64() * 1e6);
             warm += sol.warm as usize;
@@ -64,7 +70,7 @@ fn main() -> edmik::Result<()> {
             (pose.translation.vector + unit(&mut rng) * 0.01).into(),
             UnitQuaternion::from_axis_angle(&axis, 0.05) * pose.rotation,
         ));
-        let sol = solver.track(&goal, &q);
+        let sol = solver.track(&goal, &q)?;
         if sol.status == Status::Solved {
             times.push(sol.time.as_secs_f64() * 1e6);
             warm += sol.warm as usize;
