@@ -468,39 +468,91 @@ pub fn scene_pipeline(
 }
 
 /// Goals from forward kinematics of random configurations within limits that
-/// are collision-free (clearance ≥ the margin). Draws at most `max_draws`
-/// configurations; fewer goals than asked come back when the free space is
-/// too small for that.
-pub fn random_goals(solver: &mut Solver, count: usize, seed: u64, max_draws: usize) -> Vec<Goal> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let chain = solver.chain().clone();
-    let margin = solver.config().margin;
-    let mut q = vec![0.0; chain.dof()];
-    let mut goals = Vec::with_capacity(count);
-    for _ in 0..max_draws {
-        if goals.len() == count {
-            break;
-        }
-        chain.random_config_into(&mut rng, &mut q);
-        if solver.clearance(&q).is_none_or(|c| c.distance >= margin) {
-            goals.push(Goal::reached_in_full(&chain, &q));
+/// are collision-free (clearance ≥ the margin), drawn one at a time from
+/// `seed`: the same goals, in the same order, whoever draws them. At most
+/// `max_draws` configurations are drawn; fewer goals than asked come when the
+/// free space is too small for that ([`GoalDraws::draws`] tells how many
+/// configurations were drawn).
+pub struct GoalDraws {
+    solver: Solver,
+    rng: ChaCha8Rng,
+    q: Vec<f64>,
+    count: usize,
+    made: usize,
+    draws: usize,
+    max_draws: usize,
+}
+
+impl GoalDraws {
+    /// Draws for `solver`'s chain among its obstacles (the solver is cloned:
+    /// its clearance checks judge the draws).
+    pub fn new(solver: &Solver, count: usize, seed: u64, max_draws: usize) -> GoalDraws {
+        GoalDraws {
+            q: vec![0.0; solver.chain().dof()],
+            solver: solver.clone(),
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            count,
+            made: 0,
+            draws: 0,
+            max_draws,
         }
     }
-    goals
+
+    /// Configurations drawn so far.
+    pub fn draws(&self) -> usize {
+        self.draws
+    }
+
+    /// Goals made so far.
+    pub fn made(&self) -> usize {
+        self.made
+    }
 }
+
+impl Iterator for GoalDraws {
+    type Item = Goal;
+
+    fn next(&mut self) -> Option<Goal> {
+        let margin = self.solver.config().margin;
+        while self.made < self.count && self.draws < self.max_draws {
+            self.draws += 1;
+            self.solver
+                .chain()
+                .random_config_into(&mut self.rng, &mut self.q);
+            if self
+                .solver
+                .clearance(&self.q)
+                .is_none_or(|c| c.distance >= margin)
+            {
+                self.made += 1;
+                return Some(Goal::reached_in_full(self.solver.chain(), &self.q));
+            }
+        }
+        None
+    }
+}
+
+/// [`GoalDraws`] collected: `count` goals at most.
+pub fn random_goals(solver: &Solver, count: usize, seed: u64, max_draws: usize) -> Vec<Goal> {
+    GoalDraws::new(solver, count, seed, max_draws).collect()
+}
+
+/// Most configurations drawn for a scene's random goals.
+pub const MAX_GOAL_DRAWS: usize = 2_000_000;
 
 /// A seed for goal `i` of a run seeded with `seed`.
 pub fn goal_seed(seed: u64, i: usize) -> u64 {
     seed ^ (i as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15)
 }
 
-/// Solves `goals` with `solver` (goal `i` with seed [`goal_seed`]), on
-/// `threads` threads; the answers do not depend on the thread count.
-pub fn solve_all(solver: &Solver, goals: &[Goal], threads: usize) -> Vec<Solution> {
+/// Solves `goals` with `solver` (goal `i` with seed [`goal_seed`] of
+/// `first + i`), on `threads` threads; the answers do not depend on the
+/// thread count.
+pub fn solve_all(solver: &Solver, goals: &[Goal], first: usize, threads: usize) -> Vec<Solution> {
     use rayon::prelude::*;
     let base = solver.options().seed;
     let work = |s: &mut Solver, (i, g): (usize, &Goal)| {
-        s.set_seed(goal_seed(base, i));
+        s.set_seed(goal_seed(base, first + i));
         s.prepare(g);
         s.solve(g)
     };
@@ -521,50 +573,142 @@ pub fn solve_all(solver: &Solver, goals: &[Goal], threads: usize) -> Vec<Solutio
                 .map_init(|| solver.clone(), work)
                 .collect()
         }),
-        Err(_) => solve_all(solver, goals, 1),
+        Err(_) => solve_all(solver, goals, first, 1),
     }
 }
 
-fn stage(sols: &[Solution]) -> Summary {
-    let n = sols.len().max(1) as f64;
-    let times: Vec<Duration> = sols.iter().map(|s| s.time).collect();
-    Summary {
-        success_rate: sols.iter().filter(|s| s.status == Status::Solved).count() as f64 / n,
-        collision_free_rate: sols
-            .iter()
-            .filter(|s| !s.failures.collision && !matches!(s.status, Status::Unreachable { .. }))
-            .count() as f64
-            / n,
-        timing: Timing::of(&times),
+/// Running statistics of a run's solutions, in constant memory but for one
+/// time per goal.
+#[derive(Clone, Debug, Default)]
+struct Tally {
+    times: Vec<Duration>,
+    solved: usize,
+    collision_free: usize,
+    attempts: usize,
+    statuses: std::collections::BTreeMap<String, usize>,
+    max_position_error: f64,
+    max_orientation_error: f64,
+    min_clearance: Option<f64>,
+}
+
+impl Tally {
+    fn add(&mut self, s: &Solution) {
+        self.times.push(s.time);
+        self.attempts += s.attempts;
+        *self
+            .statuses
+            .entry(s.status.as_str().to_string())
+            .or_insert(0) += 1;
+        if !s.failures.collision && !matches!(s.status, Status::Unreachable { .. }) {
+            self.collision_free += 1;
+        }
+        if s.status == Status::Solved {
+            self.solved += 1;
+            self.max_position_error = self.max_position_error.max(s.position_error);
+            self.max_orientation_error = self.max_orientation_error.max(s.orientation_error);
+            if let Some(c) = s.clearance {
+                self.min_clearance = Some(self.min_clearance.map_or(c.distance, |m| m.min(c.distance)));
+            }
+        }
+    }
+
+    fn summary(&self) -> Summary {
+        let n = self.times.len().max(1) as f64;
+        Summary {
+            success_rate: self.solved as f64 / n,
+            collision_free_rate: self.collision_free as f64 / n,
+            timing: Timing::of(&self.times),
+        }
     }
 }
+
+/// How many goals a scene runs: its explicit goals, else the random goals it
+/// asks for (fewer come where collision-free configurations are rare).
+pub fn goal_count(scene: &Scene) -> usize {
+    match scene.random_goals {
+        Some(rg) if scene.goals.is_empty() => rg.count,
+        _ => scene.goals.len(),
+    }
+}
+
+/// Goals solved per chunk of a scene run: the memory a run holds at once.
+const CHUNK: usize = 1024;
 
 /// Runs a scene: its explicit goals, or else its random goals; with
 /// `ablation`, also the pipeline without restarts and without polish.
+/// Goals are drawn and solved a chunk at a time, so memory does not grow
+/// with their number; `progress` hears how many goals are done after each
+/// chunk.
 pub fn run_scene(
     scene: &Scene,
     base: (&Config, &Options),
     overrides: &Overrides,
     threads: usize,
     ablation: bool,
+    progress: &mut dyn FnMut(usize),
 ) -> Result<SceneRun, String> {
     let (config, options) = scene_pipeline(scene, base, overrides);
     let build = |config: &Config, options: &Options| -> Result<Solver, String> {
-        let mut solver = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, config.clone())
-            .map_err(|e| e.to_string())?;
+        let mut solver =
+            Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, config.clone())
+                .map_err(|e| e.to_string())?;
         solver.set_options(options.clone()).map_err(|e| e.to_string())?;
         Ok(solver)
     };
-    let mut solver = build(&config, &options)?;
+    let solver = build(&config, &options)?;
     let mut warnings = solver.warnings().to_vec();
-    let goals = if !scene.goals.is_empty() {
-        scene.goals.clone()
+    let mut draws = None;
+    let mut goals: Box<dyn Iterator<Item = Goal>> = if !scene.goals.is_empty() {
+        Box::new(scene.goals.iter().copied())
     } else if let Some(rg) = scene.random_goals {
-        let max_draws = 2_000_000;
-        let goals = random_goals(&mut solver, rg.count, rg.seed, max_draws);
-        if goals.is_empty() {
+        draws = Some(GoalDraws::new(&solver, rg.count, rg.seed, MAX_GOAL_DRAWS));
+        Box::new(std::iter::from_fn(|| draws.as_mut()?.next()))
+    } else {
+        return Err("the scene has neither goals nor random_goals".to_string());
+    };
+    let one = Options {
+        max_attempts: 1,
+        ..options.clone()
+    };
+    let ablation = if ablation {
+        let edm = Config {
+            polish: false,
+            ..config.clone()
+        };
+        Some((build(&edm, &one)?, build(&config, &one)?))
+    } else {
+        None
+    };
+    let (mut main, mut edm_only, mut edm_polish) =
+        (Tally::default(), Tally::default(), Tally::default());
+    let mut done = 0;
+    let mut chunk = Vec::with_capacity(CHUNK);
+    loop {
+        chunk.clear();
+        chunk.extend(goals.by_ref().take(CHUNK));
+        if chunk.is_empty() {
+            break;
+        }
+        for s in &solve_all(&solver, &chunk, done, threads) {
+            main.add(s);
+        }
+        if let Some((edm, polish)) = &ablation {
+            for s in &solve_all(edm, &chunk, done, threads) {
+                edm_only.add(s);
+            }
+            for s in &solve_all(polish, &chunk, done, threads) {
+                edm_polish.add(s);
+            }
+        }
+        done += chunk.len();
+        progress(done);
+    }
+    drop(goals);
+    if let (Some(d), Some(rg)) = (&draws, scene.random_goals) {
+        if d.made() == 0 {
             warnings.push(format!(
-                "no collision-free configuration within the joint limits in {max_draws} random draws: no goal can be drawn"
+                "no collision-free configuration within the joint limits in {} random draws: no goal can be drawn",
+                d.draws()
             ));
             return Ok(SceneRun {
                 scene: scene.name.clone(),
@@ -573,67 +717,34 @@ pub fn run_scene(
                 ..SceneRun::default()
             });
         }
-        if goals.len() < rg.count {
+        if d.made() < rg.count {
             warnings.push(format!(
-                "only {} of {} random goals drawn: collision-free configurations are rare ({} in {max_draws} draws)",
-                goals.len(),
+                "only {} of {} random goals drawn: collision-free configurations are rare ({} in {} draws)",
+                d.made(),
                 rg.count,
-                goals.len()
+                d.made(),
+                d.draws()
             ));
         }
-        goals
-    } else {
-        return Err("the scene has neither goals nor random_goals".to_string());
-    };
-    let sols = solve_all(&solver, &goals, threads);
-    let main = stage(&sols);
-    let mut statuses = std::collections::BTreeMap::new();
-    for s in &sols {
-        *statuses.entry(s.status.as_str().to_string()).or_insert(0) += 1;
     }
-    let solved: Vec<&Solution> =
-        sols.iter().filter(|s| s.status == Status::Solved).collect();
-    let ablation = if ablation {
-        let one = Options {
-            max_attempts: 1,
-            ..options.clone()
-        };
-        let with_polish = build(&config, &one)?;
-        let edm = build(
-            &Config {
-                polish: false,
-                ..config.clone()
-            },
-            &one,
-        )?;
-        Some(Ablation {
-            edm_only: stage(&solve_all(&edm, &goals, threads)),
-            edm_polish: stage(&solve_all(&with_polish, &goals, threads)),
-            default: main,
-        })
-    } else {
-        None
-    };
+    let summary = main.summary();
     Ok(SceneRun {
         scene: scene.name.clone(),
         robot: scene.chain.name.clone(),
-        goals: goals.len(),
-        success_rate: main.success_rate,
-        collision_free_rate: main.collision_free_rate,
-        timing: main.timing,
-        statuses,
-        max_position_error: solved.iter().map(|s| s.position_error).fold(0.0, f64::max),
-        max_orientation_error: solved
-            .iter()
-            .map(|s| s.orientation_error)
-            .fold(0.0, f64::max),
-        min_clearance: solved
-            .iter()
-            .filter_map(|s| s.clearance.map(|c| c.distance))
-            .reduce(f64::min),
-        mean_attempts: sols.iter().map(|s| s.attempts as f64).sum::<f64>()
-            / sols.len().max(1) as f64,
-        ablation,
+        goals: done,
+        success_rate: summary.success_rate,
+        collision_free_rate: summary.collision_free_rate,
+        timing: summary.timing,
+        statuses: main.statuses,
+        max_position_error: main.max_position_error,
+        max_orientation_error: main.max_orientation_error,
+        min_clearance: main.min_clearance,
+        mean_attempts: main.attempts as f64 / done.max(1) as f64,
+        ablation: ablation.map(|_| Ablation {
+            edm_only: edm_only.summary(),
+            edm_polish: edm_polish.summary(),
+            default: summary,
+        }),
         warnings,
     })
 }
@@ -708,15 +819,3 @@ impl GoalAnswer {
     }
 }
 
-/// One scene's answers, as `edmik solve --json` prints them.
-#[derive(Clone, Debug, Serialize)]
-pub struct SceneAnswers {
-    /// The scene's name.
-    pub scene: String,
-    /// The robot's name.
-    pub robot: String,
-    /// Warnings from building the solver or drawing goals.
-    pub warnings: Vec<String>,
-    /// One answer per goal, in order.
-    pub goals: Vec<GoalAnswer>,
-}

@@ -32,6 +32,12 @@ use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
 use crate::robot::{Chain, ChainKind};
 use crate::goal::{Goal, GoalKind};
 
+/// Most segments a link capsule is cut into for its obstacle bounds. A
+/// longer capsule gets longer segments, and its bounds grow to keep clear
+/// samples a clear segment (the model is then more cautious; parry stays
+/// exact), so the graph's size does not grow with the robot's.
+pub const MAX_CAPSULE_SAMPLES: usize = 64;
+
 /// A sphere in the distance model (base frame, metres).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sphere {
@@ -515,7 +521,7 @@ impl Graph {
                     let a = b.flat((link.offset * a).coords * inv);
                     let c = b.flat((link.offset * c).coords * inv);
                     let len = (c - a).norm();
-                    let m = (len / spacing).ceil().max(1.0) as usize;
+                    let m = ((len / spacing).ceil().max(1.0) as usize).min(MAX_CAPSULE_SAMPLES);
                     let step = len / m as f64;
                     for k in 0..=m {
                         let x = a + (c - a) * (k as f64 / m as f64);

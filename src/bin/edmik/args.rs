@@ -224,6 +224,10 @@ pub(crate) struct BatchArgs {
     /// Worker threads, at least 1 (answers do not depend on it; timings do).
     #[arg(long, default_value_t = 1, value_parser = at_least_one)]
     pub(crate) threads: usize,
+    /// No progress bar (it is drawn on standard error only when that is a
+    /// terminal).
+    #[arg(long, short)]
+    pub(crate) quiet: bool,
     /// Skip the per-step comparison (EDM only, EDM + polish, default).
     #[arg(long)]
     pub(crate) no_ablation: bool,

@@ -4,7 +4,7 @@ use std::path::Path;
 use std::process::ExitCode;
 
 use edmik::eval::{self, GoalAnswer, Row};
-use edmik::{Chain, Solution, Solver, Status};
+use edmik::{Chain, Goal, Solution, Solver, Status};
 
 use crate::args::{self, BatchArgs, SolveArgs, StartArg, Suite, TableArgs};
 use crate::print;
@@ -174,7 +174,7 @@ fn solve_scenes(path: &Path, a: &SolveArgs) -> edmik::Result<ExitCode> {
         ));
     }
     let scenes = edmik::scene::load_any(path, a.robots.as_deref())?;
-    let mut out = Vec::new();
+    let mut json = a.json.then(print::SceneStream::new);
     let mut solved = true;
     for scene in &scenes {
         let (config, options) = a.pipeline.pipeline();
@@ -182,58 +182,79 @@ fn solve_scenes(path: &Path, a: &SolveArgs) -> edmik::Result<ExitCode> {
             eval::scene_pipeline(scene, (&config, &options), &a.pipeline.overrides());
         let mut solver = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, config)?;
         solver.set_options(options)?;
-        let goals = if scene.goals.is_empty() {
-            let count = scene.random_goals.map_or(0, |r| r.count);
-            let seed = scene.random_goals.map_or(0, |r| r.seed);
-            eval::random_goals(&mut solver, count, seed, 2_000_000)
-        } else {
-            scene.goals.clone()
-        };
-        if !a.json {
-            outln!(
-                "scene {} ({}): {} goal(s)",
-                scene.name,
-                scene.chain.name,
-                goals.len()
-            );
-            for w in solver.warnings() {
-                outln!("  warning: {w}");
+        let mut warnings = solver.warnings().to_vec();
+        // Random goals are drawn one at a time as they are solved: memory
+        // does not grow with their number.
+        let mut draws = None;
+        let goals: Box<dyn Iterator<Item = Goal>> = match scene.random_goals {
+            Some(rg) if scene.goals.is_empty() => {
+                draws = Some(eval::GoalDraws::new(
+                    &solver,
+                    rg.count,
+                    rg.seed,
+                    eval::MAX_GOAL_DRAWS,
+                ));
+                Box::new(std::iter::from_fn(|| draws.as_mut()?.next()))
             }
-            if goals.is_empty() {
-                outln!(
-                    "  no goals: no collision-free configuration found to draw random goals from"
-                );
+            _ => Box::new(scene.goals.iter().copied()),
+        };
+        let asked = match scene.random_goals {
+            Some(rg) if scene.goals.is_empty() => rg.count,
+            _ => scene.goals.len(),
+        };
+        match json.as_mut() {
+            Some(j) => j.scene(&scene.name, &scene.chain.name),
+            None => {
+                outln!("scene {} ({}): {asked} goal(s)", scene.name, scene.chain.name);
+                for w in &warnings {
+                    outln!("  warning: {w}");
+                }
             }
         }
-        let mut sols = Vec::new();
         let mut previous: Option<Vec<f64>> = None;
         let base_seed = solver.options().seed;
-        for (i, goal) in goals.iter().enumerate() {
+        for (i, goal) in goals.enumerate() {
             solver.set_seed(eval::goal_seed(base_seed, i));
             let sol = match (&previous, a.warm_start) {
-                (Some(p), true) => solver.track(goal, p)?,
-                _ => solver.solve(goal),
+                (Some(p), true) => solver.track(&goal, p)?,
+                _ => solver.solve(&goal),
             };
+            solved &= sol.status == Status::Solved;
             if sol.status == Status::Solved {
                 previous = Some(sol.q.clone());
             }
-            if !a.json {
-                print::solution(&solver, &format!("  goal {i}"), &sol);
+            match json.as_mut() {
+                Some(j) => j.goal(&GoalAnswer::new(&solver, sol)),
+                None => print::solution(&solver, &format!("  goal {i}"), &sol),
             }
-            sols.push(sol);
         }
-        solved &= sols.iter().all(|s| s.status == Status::Solved);
-        if a.json {
-            out.push(eval::SceneAnswers {
-                scene: scene.name.clone(),
-                robot: scene.chain.name.clone(),
-                warnings: solver.warnings().to_vec(),
-                goals: sols.into_iter().map(|s| GoalAnswer::new(&solver, s)).collect(),
-            });
+        if let Some(d) = &draws {
+            if d.made() == 0 {
+                solved = false;
+                warnings.push(format!(
+                    "no goals: no collision-free configuration within the joint limits in {} random draws",
+                    d.draws()
+                ));
+            } else if d.made() < asked {
+                warnings.push(format!(
+                    "only {} of {asked} random goals drawn: collision-free configurations are rare ({} in {} draws)",
+                    d.made(),
+                    d.made(),
+                    d.draws()
+                ));
+            }
+        }
+        match json.as_mut() {
+            Some(j) => j.end_scene(&warnings),
+            None => {
+                for w in &warnings[solver.warnings().len()..] {
+                    outln!("  warning: {w}");
+                }
+            }
         }
     }
-    if a.json {
-        print::json(&print::Scenes { scenes: out });
+    if let Some(j) = json {
+        j.finish();
     }
     Ok(if solved {
         ExitCode::SUCCESS
@@ -263,37 +284,48 @@ pub(crate) fn batch(a: BatchArgs) -> edmik::Result<ExitCode> {
         );
     }
     let mut named = vec![false; a.only.len()];
+    let mut scenes = Vec::new();
     for path in &a.scenes {
-        let scenes = match edmik::scene::load_any(path, a.robots.as_deref()) {
-            Ok(s) => s,
+        match edmik::scene::load_any(path, a.robots.as_deref()) {
+            Ok(s) => scenes.extend(s),
             Err(e) => {
                 eprintln!("edmik: {e}");
                 errors.push(eval::SceneError {
                     scene: path.display().to_string(),
                     error: e.to_string(),
                 });
-                continue;
             }
-        };
-        for scene in &scenes {
-            if !a.only.is_empty() {
-                let Some(k) = a.only.iter().position(|n| *n == scene.name) else {
-                    continue;
-                };
+        }
+    }
+    if !a.only.is_empty() {
+        scenes.retain(|scene| match a.only.iter().position(|n| *n == scene.name) {
+            Some(k) => {
                 named[k] = true;
+                true
             }
-            match eval::run_scene(
-                scene,
-                (&config, &options),
-                &a.pipeline.overrides(),
-                a.threads,
-                !a.no_ablation,
-            ) {
-                Ok(run) => {
-                    if !a.json {
-                        let ab = |f: fn(&eval::Ablation) -> f64| {
-                            run.ablation.as_ref().map_or("-".to_string(), |x| print::pct(f(x)))
-                        };
+            None => false,
+        });
+    }
+    let total: usize = scenes.iter().map(eval::goal_count).sum();
+    let progress = print::Progress::new(total, a.quiet);
+    for (k, scene) in scenes.iter().enumerate() {
+        progress.scene(k, scenes.len(), &scene.name);
+        let run = eval::run_scene(
+            scene,
+            (&config, &options),
+            &a.pipeline.overrides(),
+            a.threads,
+            !a.no_ablation,
+            &mut |done| progress.goals(done),
+        );
+        progress.scene_done(eval::goal_count(scene));
+        match run {
+            Ok(run) => {
+                if !a.json {
+                    let ab = |f: fn(&eval::Ablation) -> f64| {
+                        run.ablation.as_ref().map_or("-".to_string(), |x| print::pct(f(x)))
+                    };
+                    progress.suspend(|| {
                         outln!(
                             "{:<28} {:<14} {:>5} {:>8} {:>8} {:>8.3} {:>8.3} {:>8.3} {:>8} {:>8}",
                             run.scene,
@@ -310,24 +342,27 @@ pub(crate) fn batch(a: BatchArgs) -> edmik::Result<ExitCode> {
                         for w in &run.warnings {
                             outln!("    warning: {w}");
                         }
-                    }
-                    runs.push(run);
+                    });
                 }
-                Err(e) => {
-                    let msg = format!("{}: {e}", scene.name);
+                runs.push(run);
+            }
+            Err(e) => {
+                let msg = format!("{}: {e}", scene.name);
+                progress.suspend(|| {
                     if a.json {
                         eprintln!("edmik: {msg}");
                     } else {
                         outln!("{:<28} {:<14} error: {e}", scene.name, scene.chain.name);
                     }
-                    errors.push(eval::SceneError {
-                        scene: scene.name.clone(),
-                        error: e,
-                    });
-                }
+                });
+                errors.push(eval::SceneError {
+                    scene: scene.name.clone(),
+                    error: e,
+                });
             }
         }
     }
+    progress.finish();
     for (name, _) in a.only.iter().zip(&named).filter(|(_, found)| !**found) {
         let e = format!("--only: no scene named {name:?} in the files given");
         eprintln!("edmik: {e}");
