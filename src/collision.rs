@@ -1,9 +1,10 @@
 //! Exact collision checks with parry3d: link shapes against obstacles (and,
 //! optionally, against each other).
 //!
-//! The scheme: [`resolve_colliders`] first turns a chain's mesh colliders into
-//! convex hulls (STL or OBJ files found next to the URDF) and gives every link
-//! left without geometry a capsule around its segment. [`CollisionModel::new`]
+//! The scheme: a chain's URDF meshes are convex hulls already (read when the
+//! chain was built, see [`Chain::from_urdf_file`]); [`resolve_colliders`]
+//! gives every link left without geometry a capsule around its segment.
+//! [`CollisionModel::new`]
 //! then builds one parry shape per collider, placed in its *body* frame (link
 //! offset, collider origin and parry's axis conventions folded together), and
 //! one per obstacle, placed in the base frame; it also lists the link pairs to
@@ -39,7 +40,6 @@
 //! ```
 
 use std::cell::RefCell;
-use std::path::{Path, PathBuf};
 
 use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
 use parry3d_f64::math::{Pose, Real, Rotation, Vector};
@@ -53,8 +53,8 @@ use parry3d_f64::shape::{
     Ball, Capsule, ConvexPolyhedron, Cuboid, Cylinder, Segment, Shape as ParryShape, SupportMap,
 };
 
-use crate::robot::{Chain, Collider, Shape};
 use crate::obstacle::Obstacle;
+use crate::robot::{Chain, Collider, Shape};
 
 /// Settings of the collision model.
 #[derive(Clone, Debug, PartialEq)]
@@ -113,47 +113,21 @@ pub struct Clearance {
 }
 
 // ---------------------------------------------------------------------------
-// Resolving colliders: meshes to hulls, fallback capsules.
+// Resolving colliders: fallback capsules.
 // ---------------------------------------------------------------------------
 
-/// Loads mesh colliders as convex hulls where their file is found, and gives
-/// every link without usable geometry a capsule of `settings.default_radius`
-/// around its segment. Returns the names of the links that fell back.
+/// Gives every link without collision geometry a capsule of
+/// `settings.default_radius` around its segment, and returns the names of
+/// the links that fell back. No file is read here: mesh colliders were read
+/// (or dropped, see [`Chain::mesh_warnings`]) when the chain was built.
 ///
-/// Mesh files: `package://pkg/rest` is looked up as `pkg/rest` and as `rest`
-/// in `chain.source_dir` and each of its ancestors; `file://` and absolute
-/// paths are taken as they are; other relative paths are relative to
-/// `chain.source_dir`. STL (binary or ASCII) and OBJ (`v` lines) are read;
-/// any other format, a missing file, or a mesh whose points span no volume
-/// counts as not found, and the collider is dropped. Hull points are scaled
-/// by the mesh's scale.
-///
-/// Fallback: a link left with no collider gets `Shape::Segment` from its
+/// A link with no collider gets `Shape::Segment` from its
 /// origin to the origin of the next frame along the chain (later links, then
 /// the chain's tip frame) that is elsewhere, expressed in the link's frame —
 /// provided that point is rigidly attached to the link (a point that a joint
 /// in between would swing around is not a segment of this link). Otherwise,
 /// or for the last link, the segment has both ends at the origin: a ball.
 pub fn resolve_colliders(chain: &mut Chain, settings: &CollisionSettings) -> Vec<String> {
-    let source_dir = chain.source_dir.clone();
-    for link in &mut chain.links {
-        let colliders = std::mem::take(&mut link.colliders);
-        link.colliders = colliders
-            .into_iter()
-            .filter_map(|c| match &c.shape {
-                Shape::Mesh { filename, scale } => {
-                    let path = resolve_mesh_path(filename, source_dir.as_deref())?;
-                    let points = load_hull(&path, *scale)?;
-                    Some(Collider {
-                        origin: c.origin,
-                        shape: Shape::Hull { points },
-                    })
-                }
-                _ => Some(c),
-            })
-            .collect();
-    }
-
     let empty: Vec<usize> = (0..chain.links.len())
         .filter(|&i| chain.links[i].colliders.is_empty())
         .collect();
@@ -213,94 +187,6 @@ pub fn resolve_colliders(chain: &mut Chain, settings: &CollisionSettings) -> Vec
         fell_back.push(link.name.clone());
     }
     fell_back
-}
-
-/// The file a URDF mesh name refers to, if it exists.
-fn resolve_mesh_path(filename: &str, source_dir: Option<&Path>) -> Option<PathBuf> {
-    let found = |p: PathBuf| p.is_file().then_some(p);
-    if let Some(rest) = filename.strip_prefix("package://") {
-        let dir = source_dir?;
-        let tail = rest.split_once('/').map(|(_, t)| t);
-        for d in dir.ancestors() {
-            if let Some(p) = found(d.join(rest)) {
-                return Some(p);
-            }
-            if let Some(p) = tail.and_then(|t| found(d.join(t))) {
-                return Some(p);
-            }
-        }
-        return None;
-    }
-    let name = filename.strip_prefix("file://").unwrap_or(filename);
-    let path = Path::new(name);
-    if path.is_absolute() {
-        return found(path.to_path_buf());
-    }
-    match source_dir {
-        Some(dir) => found(dir.join(path)),
-        None => found(path.to_path_buf()),
-    }
-}
-
-/// Vertices of the convex hull of a mesh file's points, scaled; `None` when
-/// the file cannot be read or parsed or its points span no volume.
-fn load_hull(path: &Path, scale: [f64; 3]) -> Option<Vec<[f64; 3]>> {
-    let ext = path.extension()?.to_str()?.to_ascii_lowercase();
-    let bytes = std::fs::read(path).ok()?;
-    let points = match ext.as_str() {
-        "stl" => stl_points(&bytes)?,
-        "obj" => obj_points(std::str::from_utf8(&bytes).ok()?),
-        _ => return None,
-    };
-    let points: Vec<Vector> = points
-        .iter()
-        .map(|p| Vector::new(p[0] * scale[0], p[1] * scale[1], p[2] * scale[2]))
-        .filter(|p| p.is_finite())
-        .collect();
-    let hull = ConvexPolyhedron::from_convex_hull(&points)?;
-    Some(hull.points().iter().map(|p| p.to_array()).collect())
-}
-
-/// The vertices of an STL file, binary or ASCII.
-fn stl_points(bytes: &[u8]) -> Option<Vec<[f64; 3]>> {
-    if bytes.len() >= 84 {
-        let count = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize;
-        if count.checked_mul(50).and_then(|b| b.checked_add(84)) == Some(bytes.len()) {
-            let mut points = Vec::with_capacity(3 * count);
-            for tri in bytes[84..].chunks_exact(50) {
-                for v in 0..3 {
-                    let at = 12 + 12 * v;
-                    let f = |k: usize| {
-                        let s = at + 4 * k;
-                        f32::from_le_bytes([tri[s], tri[s + 1], tri[s + 2], tri[s + 3]]) as f64
-                    };
-                    points.push([f(0), f(1), f(2)]);
-                }
-            }
-            return Some(points);
-        }
-    }
-    let text = std::str::from_utf8(bytes).ok()?;
-    if !text.trim_start().starts_with("solid") {
-        return None;
-    }
-    Some(
-        text.lines()
-            .filter_map(|l| parse_xyz(l.trim_start().strip_prefix("vertex")?))
-            .collect(),
-    )
-}
-
-/// The vertices (`v x y z` lines) of an OBJ file.
-fn obj_points(text: &str) -> Vec<[f64; 3]> {
-    text.lines()
-        .filter_map(|l| parse_xyz(l.trim_start().strip_prefix("v ")?))
-        .collect()
-}
-
-fn parse_xyz(s: &str) -> Option<[f64; 3]> {
-    let mut it = s.split_whitespace().map(str::parse::<f64>);
-    Some([it.next()?.ok()?, it.next()?.ok()?, it.next()?.ok()?])
 }
 
 // ---------------------------------------------------------------------------
@@ -429,8 +315,8 @@ pub struct CollisionModel {
 
 impl CollisionModel {
     /// Builds the model. The chain's colliders should be resolved first
-    /// ([`resolve_colliders`]): unloaded meshes are skipped, as are hulls
-    /// whose points span no volume.
+    /// ([`resolve_colliders`]); hulls whose points span no volume are
+    /// skipped.
     pub fn new(chain: &Chain, obstacles: &[Obstacle], settings: &CollisionSettings) -> Self {
         let mut links = Vec::new();
         for (index, link) in chain.links.iter().enumerate() {
@@ -600,7 +486,6 @@ fn collider_geom(c: &Collider) -> Option<(Geom, Pose)> {
             let points: Vec<Vector> = points.iter().map(|p| Vector::from_array(*p)).collect();
             (Geom::Hull(ConvexPolyhedron::from_convex_hull(&points)?), id)
         }
-        Shape::Mesh { .. } => return None,
     })
 }
 

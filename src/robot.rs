@@ -11,6 +11,15 @@
 //! body `k` is moved by joints `0..k`, body `n` (for `n` joints) carries the
 //! tip. Every URDF link on the path belongs to one body, at a fixed offset.
 //!
+//! Collision geometry is read with the chain: URDF primitives become
+//! [`Shape`]s, and each `<mesh>` is read there and then (STL, OBJ or COLLADA
+//! `.dae`, through `mesh-loader`) and kept as the convex hull of its scaled
+//! vertices, [`Shape::Hull`]. A mesh that cannot be used (missing file,
+//! unreadable, unsupported format, no volume) does not stop the chain from
+//! loading: its collider is dropped and [`Chain::mesh_warnings`] says which
+//! link, which file and why. The path rules are at
+//! [`Chain::from_urdf_file`].
+//!
 //! ```
 //! use edmik::Chain;
 //! let chain = Chain::planar(3);
@@ -18,7 +27,10 @@
 //! assert!((tip.translation.vector.x - 3.0).abs() < 1e-12);
 //! ```
 
+mod mesh;
+
 use std::collections::HashMap;
+use std::fmt;
 use std::path::Path;
 
 use nalgebra::{Isometry3, Matrix6xX, Point3, Translation3, Unit, UnitQuaternion, Vector3};
@@ -103,17 +115,11 @@ pub enum Shape {
         /// Radius.
         radius: f64,
     },
-    /// Convex hull given by its points (a loaded mesh).
+    /// Convex hull given by its points. A URDF mesh becomes one when the
+    /// chain is built: the hull's vertices, scaled by the mesh's `scale`.
     Hull {
         /// Points whose convex hull is the shape.
         points: Vec<[f64; 3]>,
-    },
-    /// Triangle mesh file, not loaded (see `collision::resolve_colliders`).
-    Mesh {
-        /// The file as written in the URDF.
-        filename: String,
-        /// Scale along x, y, z.
-        scale: [f64; 3],
     },
 }
 
@@ -168,8 +174,45 @@ pub struct Chain {
     pub links: Vec<Link>,
     /// The point model this chain gets.
     pub kind: ChainKind,
-    /// Directory of the URDF file, for resolving mesh paths.
+    /// Directory of the URDF file, which mesh paths were resolved against
+    /// (`None` for URDF text and built-in chains).
     pub source_dir: Option<std::path::PathBuf>,
+    /// Mesh colliders dropped while the chain was built, with the reason.
+    /// Solvers with collision checks repeat them in their warnings; a scene
+    /// that replaces a link's geometry drops that link's entries.
+    pub mesh_warnings: Vec<MeshWarning>,
+}
+
+/// A URDF collision mesh that could not be used: its collider was dropped
+/// (and the link, if left without geometry, falls back to a capsule when a
+/// solver checks collisions).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct MeshWarning {
+    /// The link whose collider it was.
+    pub link: String,
+    /// The mesh file as written in the URDF.
+    pub filename: String,
+    /// Why it was dropped: not found (and where it was looked for), not
+    /// readable, not STL, OBJ or COLLADA, not parsed (the parser's message),
+    /// or no vertices or no volume.
+    pub reason: String,
+}
+
+impl fmt::Display for MeshWarning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "link `{}`: collision mesh `{}` {}; its collider is dropped",
+            self.link, self.filename, self.reason
+        )
+    }
+}
+
+fn parse_urdf(text: &str, origin: &str) -> Result<urdf_rs::Robot> {
+    urdf_rs::read_from_string(text).map_err(|e| Error::Urdf {
+        path: origin.to_string(),
+        message: e.to_string(),
+    })
 }
 
 fn isometry(pose: &urdf_rs::Pose) -> Isometry3<f64> {
@@ -181,7 +224,35 @@ fn isometry(pose: &urdf_rs::Pose) -> Isometry3<f64> {
     )
 }
 
-fn collider(c: &urdf_rs::Collision) -> Collider {
+/// A URDF link's colliders; meshes are read (relative to `dir`), and those
+/// that cannot be used are dropped with a warning in `warnings`.
+fn colliders(
+    link: &urdf_rs::Link,
+    dir: Option<&Path>,
+    warnings: &mut Vec<MeshWarning>,
+) -> Vec<Collider> {
+    link.collision
+        .iter()
+        .filter_map(|c| match collider(c, dir) {
+            Ok(c) => Some(c),
+            Err((filename, reason)) => {
+                warnings.push(MeshWarning {
+                    link: link.name.clone(),
+                    filename,
+                    reason,
+                });
+                None
+            }
+        })
+        .collect()
+}
+
+/// A URDF collision element as a collider, or (for a mesh that cannot be
+/// used) its file name and why.
+fn collider(
+    c: &urdf_rs::Collision,
+    dir: Option<&Path>,
+) -> std::result::Result<Collider, (String, String)> {
     let shape = match &c.geometry {
         urdf_rs::Geometry::Box { size } => Shape::Box { size: size.0 },
         urdf_rs::Geometry::Cylinder { radius, length } => Shape::Cylinder {
@@ -193,39 +264,66 @@ fn collider(c: &urdf_rs::Collision) -> Collider {
             length: *length,
         },
         urdf_rs::Geometry::Sphere { radius } => Shape::Sphere { radius: *radius },
-        urdf_rs::Geometry::Mesh { filename, scale } => Shape::Mesh {
-            filename: filename.clone(),
-            scale: scale.as_ref().map_or([1.0; 3], |s| s.0),
-        },
+        urdf_rs::Geometry::Mesh { filename, scale } => {
+            let scale = scale.as_ref().map_or([1.0; 3], |s| s.0);
+            let points = mesh::hull(filename, scale, dir).map_err(|r| (filename.clone(), r))?;
+            Shape::Hull { points }
+        }
     };
-    Collider {
+    Ok(Collider {
         origin: isometry(&c.origin),
         shape,
-    }
+    })
 }
 
 impl Chain {
-    /// Reads the chain from `base` to `tip` out of a URDF file.
+    /// Reads the chain from `base` to `tip` out of a URDF file, with the
+    /// collision meshes of its links.
+    ///
+    /// Mesh files: `package://pkg/rest` is looked up as `pkg/rest` and as
+    /// `rest` in the URDF's directory and each of its ancestors; `file://`
+    /// and absolute paths are taken as they are; other relative paths are
+    /// relative to the URDF's directory. STL (binary or ASCII), OBJ and
+    /// COLLADA (`.dae`, with its `<unit>` and node transforms) are read; the
+    /// collider is the convex hull of the vertices, scaled by the mesh's
+    /// `scale`. A missing or unreadable file, another format, a file that
+    /// does not parse, or vertices that span no volume drop the collider
+    /// and add a [`MeshWarning`]; the chain still loads.
     pub fn from_urdf_file(path: impl AsRef<Path>, base: &str, tip: &str) -> Result<Chain> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        let mut chain = Chain::from_urdf_text(&text, base, tip, &path.display().to_string())?;
-        chain.source_dir = path.parent().map(Path::to_path_buf);
+        let origin = path.display().to_string();
+        let robot = parse_urdf(&text, &origin)?;
+        let dir = path.parent();
+        let mut chain = Chain::build(&robot, base, tip, &origin, dir)?;
+        chain.source_dir = dir.map(Path::to_path_buf);
         Ok(chain)
     }
 
     /// Reads the chain from `base` to `tip` out of URDF text; `origin` names
-    /// the text in error messages (a file name, or `<string>`).
+    /// the text in error messages (a file name, or `<string>`). Meshes are
+    /// read as by [`Chain::from_urdf_file`], except that relative paths are
+    /// relative to the current directory and `package://` paths are not
+    /// found.
     pub fn from_urdf_text(text: &str, base: &str, tip: &str, origin: &str) -> Result<Chain> {
-        let robot = urdf_rs::read_from_string(text).map_err(|e| Error::Urdf {
-            path: origin.to_string(),
-            message: e.to_string(),
-        })?;
-        Chain::from_urdf(&robot, base, tip, origin)
+        Chain::from_urdf(&parse_urdf(text, origin)?, base, tip, origin)
     }
 
-    /// Builds the chain from `base` to `tip` of a parsed URDF robot.
+    /// Builds the chain from `base` to `tip` of a parsed URDF robot; meshes
+    /// as by [`Chain::from_urdf_text`].
     pub fn from_urdf(robot: &urdf_rs::Robot, base: &str, tip: &str, origin: &str) -> Result<Chain> {
+        Chain::build(robot, base, tip, origin, None)
+    }
+
+    /// The chain from `base` to `tip`, with mesh paths resolved against
+    /// `dir` (the current directory where `None`; no `package://` lookup).
+    fn build(
+        robot: &urdf_rs::Robot,
+        base: &str,
+        tip: &str,
+        origin: &str,
+        dir: Option<&Path>,
+    ) -> Result<Chain> {
         let links: HashMap<&str, &urdf_rs::Link> =
             robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
         for name in [base, tip] {
@@ -265,11 +363,12 @@ impl Chain {
         path.reverse();
 
         let mut joints = Vec::new();
+        let mut mesh_warnings = Vec::new();
         let mut chain_links = vec![Link {
             name: base.to_string(),
             body: 0,
             offset: Isometry3::identity(),
-            colliders: links[base].collision.iter().map(collider).collect(),
+            colliders: colliders(links[base], dir, &mut mesh_warnings),
         }];
         // Pose of the current link in the current body frame.
         let mut pending = Isometry3::identity();
@@ -325,7 +424,7 @@ impl Chain {
                 name: child.to_string(),
                 body: joints.len(),
                 offset: pending,
-                colliders: links[child].collision.iter().map(collider).collect(),
+                colliders: colliders(links[child], dir, &mut mesh_warnings),
             });
         }
         if joints.is_empty() {
@@ -344,6 +443,7 @@ impl Chain {
             links: chain_links,
             kind: ChainKind::Arm,
             source_dir: None,
+            mesh_warnings,
         })
     }
 
@@ -431,6 +531,7 @@ impl Chain {
             links,
             kind,
             source_dir: None,
+            mesh_warnings: Vec::new(),
         }
     }
 
@@ -774,7 +875,7 @@ pub(crate) fn nearest_turn(theta: f64, near: f64, limits: Option<Limits>) -> f64
 impl Collider {
     /// A capsule `(a, b, radius)` in the link frame that contains the shape.
     /// The distance model covers links with these; parry checks the exact
-    /// shapes. An unloaded mesh has no extent (a point at its origin).
+    /// shapes.
     pub fn bounding_capsule(&self) -> (Point3<f64>, Point3<f64>, f64) {
         let (a, b, r) = match &self.shape {
             Shape::Sphere { radius } => (Point3::origin(), Point3::origin(), *radius),
@@ -794,7 +895,6 @@ impl Collider {
                 (a, -a, 0.5 * size[u].hypot(size[v]))
             }
             Shape::Hull { points } => bounding_capsule_of(points),
-            Shape::Mesh { .. } => (Point3::origin(), Point3::origin(), 0.0),
         };
         (self.origin * a, self.origin * b, r)
     }

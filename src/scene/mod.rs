@@ -396,6 +396,7 @@ pub fn load_reference(path: &Path, robots_dir: Option<&Path>) -> Result<Vec<Scen
         for link in &mut chain.links {
             link.colliders.clear();
         }
+        chain.mesh_warnings.clear();
         apply_capsules(&ctx, &mut chain, &capsules)?;
         scenes.push(Scene {
             path: path.to_path_buf(),
@@ -766,6 +767,8 @@ fn apply_capsules(ctx: &Ctx, chain: &mut Chain, capsules: &[LinkCapsule]) -> Res
     }
     for &i in &indices {
         chain.links[i].colliders.clear();
+        let name = &chain.links[i].name;
+        chain.mesh_warnings.retain(|w| &w.link != name);
     }
     for (c, &i) in capsules.iter().zip(&indices) {
         chain.links[i].colliders.push(c.collider.clone());

@@ -147,7 +147,8 @@ impl Solver {
 
     /// A solver for `chain` among `obstacles` (base frame). Links without
     /// usable collision geometry get a capsule (see
-    /// [`collision::resolve_colliders`]); [`Solver::warnings`] names them.
+    /// [`collision::resolve_colliders`]); [`Solver::warnings`] names them,
+    /// after the chain's [mesh warnings](Chain::mesh_warnings).
     /// An error where `config` does not [validate](Config::validate).
     pub fn with_obstacles(
         mut chain: Chain,
@@ -162,6 +163,7 @@ impl Solver {
         let mut warnings = Vec::new();
         let mut collision = None;
         if checks {
+            warnings.extend(chain.mesh_warnings.iter().map(ToString::to_string));
             let fell_back = collision::resolve_colliders(&mut chain, &collision_settings);
             if !fell_back.is_empty() {
                 warnings.push(format!(
@@ -255,7 +257,8 @@ impl Solver {
         &self.setup.obstacles
     }
 
-    /// Warnings from building the solver (links that fell back to capsules).
+    /// Warnings from building the solver, with collision checks only: mesh
+    /// colliders the chain dropped, then the links that fell back to capsules.
     pub fn warnings(&self) -> &[String] {
         &self.setup.warnings
     }
