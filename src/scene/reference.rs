@@ -97,6 +97,7 @@ pub fn load_reference(path: &Path, robots_dir: Option<&Path>) -> Result<Vec<Scen
         for link in &mut chain.links {
             link.colliders.clear();
         }
+        chain.mesh_warnings.clear();
         apply_capsules(&ctx, &mut chain, &capsules)?;
         scenes.push(Scene {
             path: path.to_path_buf(),

@@ -471,6 +471,8 @@ pub(super) fn apply_capsules(ctx: &Ctx, chain: &mut Chain, capsules: &[LinkCapsu
     }
     for &i in &indices {
         chain.links[i].colliders.clear();
+        let name = &chain.links[i].name;
+        chain.mesh_warnings.retain(|w| &w.link != name);
     }
     for (c, &i) in capsules.iter().zip(&indices) {
         chain.links[i].colliders.push(c.collider.clone());
