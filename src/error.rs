@@ -71,6 +71,17 @@ pub enum Error {
         /// What is wrong with it.
         reason: String,
     },
+    /// A link on the chain has collision geometry that cannot be used, or the
+    /// URDF's links and joints do not form a tree.
+    #[error("{path}: link `{link}`: {reason}")]
+    InvalidLink {
+        /// The file.
+        path: String,
+        /// The link.
+        link: String,
+        /// What is wrong with it.
+        reason: String,
+    },
     /// A scene file does not parse or has a value that cannot be used.
     #[error("{path}: {message}")]
     Scene {

@@ -36,7 +36,7 @@ use std::path::Path;
 use nalgebra::{Isometry3, Matrix6xX, Point3, Translation3, Unit, UnitQuaternion, Vector3};
 use rand::Rng;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, MAX_LENGTH, Result};
 
 /// Joint range in radians, `lower ≤ θ ≤ upper`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -215,6 +215,84 @@ fn parse_urdf(text: &str, origin: &str) -> Result<urdf_rs::Robot> {
     })
 }
 
+/// Why a URDF pose cannot be used: a number that is not finite, or a
+/// translation beyond ±[`MAX_LENGTH`].
+fn pose_problem(pose: &urdf_rs::Pose) -> Option<String> {
+    let (xyz, rpy) = (pose.xyz.0, pose.rpy.0);
+    if !xyz.iter().chain(&rpy).all(|x| x.is_finite()) {
+        return Some(format!(
+            "origin xyz {xyz:?} rpy {rpy:?} must be finite numbers"
+        ));
+    }
+    (!xyz.iter().all(|x| x.abs() <= MAX_LENGTH)).then(|| {
+        format!("origin xyz {xyz:?} must lie within ±{MAX_LENGTH} m")
+    })
+}
+
+/// Why a collision shape's size cannot be used: not finite, negative, or
+/// beyond [`MAX_LENGTH`] (a zero size is allowed: a point or a flat shape).
+fn size_problem(what: &str, x: f64) -> Option<String> {
+    (!(x.is_finite() && (0.0..=MAX_LENGTH).contains(&x)))
+        .then(|| format!("collision {what} {x} must be between 0 and {MAX_LENGTH} m"))
+}
+
+/// Checks that the URDF's links and joints form a tree: link names unique,
+/// every joint between declared links, no link with two parents, no cycle.
+fn check_tree(robot: &urdf_rs::Robot, origin: &str) -> Result<()> {
+    let invalid = |link: &str, reason: String| Error::InvalidLink {
+        path: origin.to_string(),
+        link: link.to_string(),
+        reason,
+    };
+    let mut declared: HashMap<&str, usize> = HashMap::new();
+    for l in &robot.links {
+        *declared.entry(l.name.as_str()).or_default() += 1;
+    }
+    if let Some(l) = robot.links.iter().find(|l| declared[l.name.as_str()] > 1) {
+        return Err(invalid(
+            &l.name,
+            format!("declared {} times", declared[l.name.as_str()]),
+        ));
+    }
+    let mut parent: HashMap<&str, &urdf_rs::Joint> = HashMap::new();
+    for j in &robot.joints {
+        for (role, link) in [("parent", &j.parent.link), ("child", &j.child.link)] {
+            if !declared.contains_key(link.as_str()) {
+                return Err(Error::InvalidJoint {
+                    path: origin.to_string(),
+                    joint: j.name.clone(),
+                    reason: format!("its {role} link `{link}` is not declared"),
+                });
+            }
+        }
+        if let Some(first) = parent.insert(j.child.link.as_str(), j) {
+            return Err(invalid(
+                &j.child.link,
+                format!(
+                    "has two parent joints, `{}` and `{}` (a URDF is a tree: one parent a link)",
+                    first.name, j.name
+                ),
+            ));
+        }
+    }
+    for l in &robot.links {
+        let mut at = l.name.as_str();
+        for _ in 0..=robot.joints.len() {
+            match parent.get(at) {
+                Some(j) => at = j.parent.link.as_str(),
+                None => break,
+            }
+            if at == l.name {
+                return Err(invalid(
+                    &l.name,
+                    "the joints above it lead back to it: a cycle, not a tree".to_string(),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 fn isometry(pose: &urdf_rs::Pose) -> Isometry3<f64> {
     let [x, y, z] = pose.xyz.0;
     let [r, p, w] = pose.rpy.0;
@@ -226,25 +304,45 @@ fn isometry(pose: &urdf_rs::Pose) -> Isometry3<f64> {
 
 /// A URDF link's colliders; meshes are read (relative to `dir`), and those
 /// that cannot be used are dropped with a warning in `warnings`.
+/// An error names the link where a shape's pose or size cannot be used.
 fn colliders(
     link: &urdf_rs::Link,
     dir: Option<&Path>,
     warnings: &mut Vec<MeshWarning>,
-) -> Vec<Collider> {
-    link.collision
-        .iter()
-        .filter_map(|c| match collider(c, dir) {
-            Ok(c) => Some(c),
-            Err((filename, reason)) => {
-                warnings.push(MeshWarning {
-                    link: link.name.clone(),
-                    filename,
-                    reason,
-                });
-                None
+    origin: &str,
+) -> Result<Vec<Collider>> {
+    let mut out = Vec::new();
+    for c in &link.collision {
+        let size = match &c.geometry {
+            urdf_rs::Geometry::Box { size } => {
+                size.0.iter().find_map(|&x| size_problem("box size", x))
             }
-        })
-        .collect()
+            urdf_rs::Geometry::Cylinder { radius, length }
+            | urdf_rs::Geometry::Capsule { radius, length } => {
+                size_problem("radius", *radius).or_else(|| size_problem("length", *length))
+            }
+            urdf_rs::Geometry::Sphere { radius } => size_problem("radius", *radius),
+            urdf_rs::Geometry::Mesh { scale, .. } => scale
+                .as_ref()
+                .and_then(|s| s.0.iter().find_map(|&x| size_problem("mesh scale", x))),
+        };
+        if let Some(reason) = pose_problem(&c.origin).or(size) {
+            return Err(Error::InvalidLink {
+                path: origin.to_string(),
+                link: link.name.clone(),
+                reason,
+            });
+        }
+        match collider(c, dir) {
+            Ok(c) => out.push(c),
+            Err((filename, reason)) => warnings.push(MeshWarning {
+                link: link.name.clone(),
+                filename,
+                reason,
+            }),
+        }
+    }
+    Ok(out)
 }
 
 /// A URDF collision element as a collider, or (for a mesh that cannot be
@@ -324,6 +422,7 @@ impl Chain {
         origin: &str,
         dir: Option<&Path>,
     ) -> Result<Chain> {
+        check_tree(robot, origin)?;
         let links: HashMap<&str, &urdf_rs::Link> =
             robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
         for name in [base, tip] {
@@ -368,17 +467,28 @@ impl Chain {
             name: base.to_string(),
             body: 0,
             offset: Isometry3::identity(),
-            colliders: colliders(links[base], dir, &mut mesh_warnings),
+            colliders: colliders(links[base], dir, &mut mesh_warnings, origin)?,
         }];
         // Pose of the current link in the current body frame.
         let mut pending = Isometry3::identity();
         for j in path {
-            let joint_origin = isometry(&j.origin);
             let invalid = |reason: String| Error::InvalidJoint {
                 path: origin.to_string(),
                 joint: j.name.clone(),
                 reason,
             };
+            if let Some(reason) = pose_problem(&j.origin) {
+                return Err(invalid(reason));
+            }
+            if let Some(m) = &j.mimic
+                && j.joint_type != urdf_rs::JointType::Fixed
+            {
+                return Err(invalid(format!(
+                    "mimics joint `{}`: mimic joints are not supported on the chain (make it fixed, or give the chain's tip above it)",
+                    m.joint
+                )));
+            }
+            let joint_origin = isometry(&j.origin);
             match j.joint_type {
                 urdf_rs::JointType::Fixed => pending *= joint_origin,
                 urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
@@ -393,6 +503,11 @@ impl Chain {
                         let (lo, hi) = (j.limit.lower, j.limit.upper);
                         if lo.is_nan() || hi.is_nan() || lo > hi {
                             return Err(invalid(format!("limits [{lo}, {hi}] are not a range")));
+                        }
+                        if lo == hi {
+                            return Err(invalid(format!(
+                                "a revolute joint with limits [{lo}, {hi}] cannot move (a missing <limit lower upper> reads as [0, 0]; an unlimited joint is type=\"continuous\", a locked one type=\"fixed\")"
+                            )));
                         }
                         if lo.is_infinite() || hi.is_infinite() {
                             None
@@ -424,7 +539,7 @@ impl Chain {
                 name: child.to_string(),
                 body: joints.len(),
                 offset: pending,
-                colliders: colliders(links[child], dir, &mut mesh_warnings),
+                colliders: colliders(links[child], dir, &mut mesh_warnings, origin)?,
             });
         }
         if joints.is_empty() {
