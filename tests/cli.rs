@@ -306,10 +306,7 @@ fn bad_input_names_the_file_and_what_is_wrong() {
 #[test]
 #[ignore = "needs ../shared"]
 fn the_makers_panda_fingers_are_bad_input() {
-    assert!(
-        std::path::Path::new("../shared/robots/panda.urdf").exists(),
-        "this test needs ../shared/robots"
-    );
+    common::shared();
     let (code, _, err) = edmik(&[
         "solve",
         "--urdf",
@@ -411,10 +408,7 @@ fn free_space_rows_count_first_attempts_apart_from_restarts() {
 #[test]
 #[ignore = "needs ../shared"]
 fn free_space_rows_count_first_attempts_apart_from_restarts_on_the_puma560() {
-    assert!(
-        std::path::Path::new("../shared/robots/puma560.urdf").exists(),
-        "this test needs ../shared/robots"
-    );
+    common::shared();
     let (code, out, err) = edmik(&[
         "table",
         "--suite",

@@ -73,7 +73,7 @@ fn explicit_goals_of_bundled_scenes_are_solved_or_provably_unreachable() {
         }
         // Attempts only, no clock: the outcome must not depend on the load.
         let solver = solver_for(&scene, pipeline(&scene));
-        let sols = solve_all(&solver, &scene.goals, 1);
+        let sols = solve_all(&solver, &scene.goals, 0, 1);
         for (goal, sol) in scene.goals.iter().zip(&sols) {
             let excess = edmik::solver::unreachable_by(solver.chain(), goal);
             if excess > 0.0 {
@@ -100,8 +100,8 @@ fn random_goals_of_bundled_scenes_are_solved_and_verified() {
         let Some(rg) = scene.random_goals else {
             continue;
         };
-        let mut solver = solver_for(&scene, pipeline(&scene));
-        let goals = eval::random_goals(&mut solver, 10, rg.seed, 200_000);
+        let solver = solver_for(&scene, pipeline(&scene));
+        let goals = eval::random_goals(&solver, 10, rg.seed, 200_000);
         if scene.name == "panda-octahedron" {
             assert!(
                 goals.is_empty(),
@@ -110,7 +110,7 @@ fn random_goals_of_bundled_scenes_are_solved_and_verified() {
             continue;
         }
         assert_eq!(goals.len(), 10, "{}", scene.name);
-        let sols = solve_all(&solver, &goals, 1);
+        let sols = solve_all(&solver, &goals, 0, 1);
         let solved = sols.iter().filter(|s| s.status == Status::Solved).count();
         for (goal, sol) in goals.iter().zip(&sols) {
             if sol.status == Status::Solved {
@@ -128,10 +128,10 @@ fn same_seed_same_answers_single_or_multi_threaded() {
     // A new solver for each run, so that the start pool is also drawn anew
     // (on whichever thread restarts first).
     let fresh = || solver_for(&scene, settings.clone());
-    let goals = eval::random_goals(&mut fresh(), 12, 3, 100_000);
-    let one = solve_all(&fresh(), &goals, 1);
-    let two = solve_all(&fresh(), &goals, 2);
-    let again = solve_all(&fresh(), &goals, 1);
+    let goals = eval::random_goals(&fresh(), 12, 3, 100_000);
+    let one = solve_all(&fresh(), &goals, 0, 1);
+    let two = solve_all(&fresh(), &goals, 0, 2);
+    let again = solve_all(&fresh(), &goals, 0, 1);
     assert!(one.iter().any(|s| s.attempts > 1), "no goal restarted");
     for ((a, b), c) in one.iter().zip(&two).zip(&again) {
         assert_eq!(a.q, b.q);
@@ -244,11 +244,11 @@ fn polish_keeps_what_a_single_edm_attempt_solves_on_a_non_redundant_arm() {
         };
         (config, options)
     };
-    let mut edm = solver_for(&scene, one(false));
-    let goals = eval::random_goals(&mut edm, 100, rg.seed, 200_000);
+    let edm = solver_for(&scene, one(false));
+    let goals = eval::random_goals(&edm, 100, rg.seed, 200_000);
     let with_polish = solver_for(&scene, one(true));
     let solved = |solver: &Solver| {
-        let sols = solve_all(solver, &goals, 1);
+        let sols = solve_all(solver, &goals, 0, 1);
         for (goal, sol) in goals.iter().zip(&sols) {
             if sol.status == Status::Solved {
                 check(&scene, solver, goal, sol);
