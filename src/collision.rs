@@ -400,7 +400,8 @@ impl CollisionModel {
         debug_assert_eq!(frames.len(), chain.dof() + 1, "one frame per body");
         out.clear();
         self.for_each_pair(frames, |g1, p1, g2, p2, link, other| {
-            if let Some(h) = signed::<true>(g1, p1, g2, p2, influence).filter(|h| h.dist < influence)
+            if let Some(h) =
+                signed::<true>(g1, p1, g2, p2, influence).filter(|h| h.dist < influence)
             {
                 out.push(Contact {
                     link,
@@ -425,13 +426,27 @@ impl CollisionModel {
         for lp in &self.links {
             let p1 = self.place(lp, frames);
             for (k, (obstacle, p2)) in self.obstacles.iter().enumerate() {
-                f(&lp.part.geom, &p1, &obstacle.geom, p2, lp.link, Body::Obstacle(k));
+                f(
+                    &lp.part.geom,
+                    &p1,
+                    &obstacle.geom,
+                    p2,
+                    lp.link,
+                    Body::Obstacle(k),
+                );
             }
         }
         for &(i, j) in &self.self_pairs {
             let (a, b) = (&self.links[i], &self.links[j]);
             let (p1, p2) = (self.place(a, frames), self.place(b, frames));
-            f(&a.part.geom, &p1, &b.part.geom, &p2, a.link, Body::Link(b.link));
+            f(
+                &a.part.geom,
+                &p1,
+                &b.part.geom,
+                &p2,
+                a.link,
+                Body::Link(b.link),
+            );
         }
     }
 

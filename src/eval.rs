@@ -277,7 +277,12 @@ pub const ARMS: [Arm; 12] = [
     arm("panda", "panda.urdf", "panda_link0", "panda_link8"),
     arm("iiwa14", "iiwa14.urdf", "base_link", "tool0"),
     arm("iiwa7", "iiwa7.urdf", "lbr_iiwa_link_0", "lbr_iiwa_link_7"),
-    arm("jaco2", "kinova_jaco2.urdf", "base", "j2s6s200_end_effector"),
+    arm(
+        "jaco2",
+        "kinova_jaco2.urdf",
+        "base",
+        "j2s6s200_end_effector",
+    ),
     arm("irb140", "abb_irb140.urdf", "base_link", "tool0"),
     arm("kr16", "kuka_kr16_2.urdf", "base_link", "tool0"),
     arm("kr120", "kuka_kr120r2500pro.urdf", "base_link", "tool0"),
@@ -294,7 +299,11 @@ pub fn free_space_rows(robots_dir: &Path) -> crate::Result<(Vec<RowSpec>, Vec<St
     for arm in ARMS {
         let path = robots_dir.join(arm.file);
         if !path.exists() {
-            notes.push(format!("row {} skipped: {} not found", arm.name, path.display()));
+            notes.push(format!(
+                "row {} skipped: {} not found",
+                arm.name,
+                path.display()
+            ));
             continue;
         }
         rows.push(RowSpec {
@@ -607,7 +616,8 @@ impl Tally {
             self.max_position_error = self.max_position_error.max(s.position_error);
             self.max_orientation_error = self.max_orientation_error.max(s.orientation_error);
             if let Some(c) = s.clearance {
-                self.min_clearance = Some(self.min_clearance.map_or(c.distance, |m| m.min(c.distance)));
+                self.min_clearance =
+                    Some(self.min_clearance.map_or(c.distance, |m| m.min(c.distance)));
             }
         }
     }
@@ -652,7 +662,9 @@ pub fn run_scene(
         let mut solver =
             Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, config.clone())
                 .map_err(|e| e.to_string())?;
-        solver.set_options(options.clone()).map_err(|e| e.to_string())?;
+        solver
+            .set_options(options.clone())
+            .map_err(|e| e.to_string())?;
         Ok(solver)
     };
     let solver = build(&config, &options)?;
@@ -818,4 +830,3 @@ impl GoalAnswer {
         }
     }
 }
-

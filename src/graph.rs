@@ -29,8 +29,8 @@
 
 use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
 
-use crate::robot::{Chain, ChainKind};
 use crate::goal::{Goal, GoalKind};
+use crate::robot::{Chain, ChainKind};
 
 /// Most segments a link capsule is cut into for its obstacle bounds. A
 /// longer capsule gets longer segments, and its bounds grow to keep clear

@@ -37,7 +37,6 @@ pub enum Obstacle {
     },
 }
 
-
 impl Obstacle {
     /// Balls whose union contains the obstacle, for the distance model: a
     /// sphere is itself; a box is cut into a grid of equal cells, each covered
@@ -120,9 +119,7 @@ impl Obstacle {
                 if rotation.coords.iter().all(|x| x.is_finite()) {
                     Ok(())
                 } else {
-                    Err(Error::Invalid(format!(
-                        "{what}.rotation: must be finite"
-                    )))
+                    Err(Error::Invalid(format!("{what}.rotation: must be finite")))
                 }
             }
             Obstacle::Capsule { a, b, radius } => {

@@ -74,8 +74,8 @@ use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, S
 use nalgebra::{Cholesky, DMatrix, DVector, Isometry3, Matrix6, Matrix6xX, Vector3, Vector6};
 
 use crate::collision::{CollisionModel, Contact};
-use crate::robot::Chain;
 use crate::goal::Goal;
+use crate::robot::Chain;
 
 /// Where polish gets its contacts from: the pairs (link, something) closer
 /// than `influence`, with signed distance, witness point and normal.

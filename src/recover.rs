@@ -11,9 +11,9 @@
 
 use nalgebra::{Isometry3, Matrix3, Point3, UnitQuaternion, Vector3};
 
+use crate::goal::Goal;
 use crate::graph::Graph;
 use crate::robot::{Chain, ChainKind, best_turn, nearest_turn};
-use crate::goal::Goal;
 
 /// Moves the point set `x` (model units) by the rigid motion that best
 /// carries its anchors onto `target` (same layout as `x`; only anchor rows are

@@ -288,7 +288,12 @@ fn violation<const K: usize>(x: &[f64], b: &crate::graph::Bound) -> ([f64; K], f
 }
 
 #[inline]
-fn add_combo<const K: usize>(out: &mut [f64], c: &crate::graph::AffinePoint, v: &[f64; K], sign: f64) {
+fn add_combo<const K: usize>(
+    out: &mut [f64],
+    c: &crate::graph::AffinePoint,
+    v: &[f64; K],
+    sign: f64,
+) {
     let (pts, _) = out.as_chunks_mut::<K>();
     for (i, w) in c.terms() {
         let q = &mut pts[i];

@@ -224,9 +224,8 @@ fn pose_problem(pose: &urdf_rs::Pose) -> Option<String> {
             "origin xyz {xyz:?} rpy {rpy:?} must be finite numbers"
         ));
     }
-    (!xyz.iter().all(|x| x.abs() <= MAX_LENGTH)).then(|| {
-        format!("origin xyz {xyz:?} must lie within ±{MAX_LENGTH} m")
-    })
+    (!xyz.iter().all(|x| x.abs() <= MAX_LENGTH))
+        .then(|| format!("origin xyz {xyz:?} must lie within ±{MAX_LENGTH} m"))
 }
 
 /// Why a collision shape's size cannot be used: not finite, negative, or

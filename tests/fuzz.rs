@@ -38,8 +38,24 @@ fn env_usize(name: &str, default: usize) -> usize {
 
 /// Numbers that have broken parsers and geometry code before.
 const EXTREMES: [&str; 18] = [
-    "0", "-0", "-1", "1e308", "-1e308", "1e23", "1e154", "-1e155", "nan", "inf", "-inf",
-    "1e-320", "4294967296", "18446744073709551616", "2.5", "1e10", "-7", "0.0001",
+    "0",
+    "-0",
+    "-1",
+    "1e308",
+    "-1e308",
+    "1e23",
+    "1e154",
+    "-1e155",
+    "nan",
+    "inf",
+    "-inf",
+    "1e-320",
+    "4294967296",
+    "18446744073709551616",
+    "2.5",
+    "1e10",
+    "-7",
+    "0.0001",
 ];
 
 /// One input file to mutate: its text, the name errors must carry, and
@@ -199,7 +215,13 @@ fn mutate(text: &str, kind: Kind, rng: &mut ChaCha8Rng) -> String {
             8 if kind == Kind::Urdf => {
                 // A joint of another type, or without its limit.
                 let types = [
-                    "revolute", "continuous", "prismatic", "fixed", "floating", "planar", "bogus",
+                    "revolute",
+                    "continuous",
+                    "prismatic",
+                    "fixed",
+                    "floating",
+                    "planar",
+                    "bogus",
                 ];
                 let to = types.choose(rng).unwrap();
                 let from = types.choose(rng).unwrap();
@@ -408,10 +430,16 @@ fn command_line(rng: &mut ChaCha8Rng) -> Vec<String> {
         0 => {
             args.extend(["solve", "--builtin"].map(String::from));
             args.push(
-                ["planar-3", "planar-0", "spherical-4", "planar-x", "planar-100000000"]
-                    .choose(rng)
-                    .unwrap()
-                    .to_string(),
+                [
+                    "planar-3",
+                    "planar-0",
+                    "spherical-4",
+                    "planar-x",
+                    "planar-100000000",
+                ]
+                .choose(rng)
+                .unwrap()
+                .to_string(),
             );
             args.push("--position".into());
             let n = rng.random_range(1..=4);
@@ -420,10 +448,14 @@ fn command_line(rng: &mut ChaCha8Rng) -> Vec<String> {
         1 => {
             args.push("solve".into());
             args.push(
-                ["scenes/panda-table.toml", "scenes/ur10-unreachable.toml", "nowhere.toml"]
-                    .choose(rng)
-                    .unwrap()
-                    .to_string(),
+                [
+                    "scenes/panda-table.toml",
+                    "scenes/ur10-unreachable.toml",
+                    "nowhere.toml",
+                ]
+                .choose(rng)
+                .unwrap()
+                .to_string(),
             );
         }
         2 => {
@@ -433,10 +465,14 @@ fn command_line(rng: &mut ChaCha8Rng) -> Vec<String> {
         _ => {
             args.push("batch".into());
             args.push(
-                ["scenes/panda-table.toml", "scenes/ur10-unreachable.toml", "Cargo.toml"]
-                    .choose(rng)
-                    .unwrap()
-                    .to_string(),
+                [
+                    "scenes/panda-table.toml",
+                    "scenes/ur10-unreachable.toml",
+                    "Cargo.toml",
+                ]
+                .choose(rng)
+                .unwrap()
+                .to_string(),
             );
             args.push("--no-ablation".into());
         }
@@ -500,7 +536,10 @@ fn random_command_lines_exit_0_1_or_2_and_never_panic() {
             ));
         }
     }
-    println!("{cases} command lines (seed {seed}): {} failed", failures.len());
+    println!(
+        "{cases} command lines (seed {seed}): {} failed",
+        failures.len()
+    );
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 

@@ -256,9 +256,7 @@ impl Scene {
         let ctx = Ctx(path_for_messages);
         let raw: RawScene = match format {
             SceneFormat::Toml => schema::from_toml(text).map_err(|e| ctx.plain(e))?,
-            SceneFormat::Json => {
-                schema::from_json(text).map_err(|e| ctx.plain(e))?
-            }
+            SceneFormat::Json => schema::from_json(text).map_err(|e| ctx.plain(e))?,
         };
         raw.build(&ctx, base_dir)
     }

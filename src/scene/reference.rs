@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::Point3;
 use serde::Deserialize;
 
-use super::schema::{Ctx, RawCapsule, exact, apply_capsules, from_json, load_chain, read};
+use super::schema::{Ctx, RawCapsule, apply_capsules, exact, from_json, load_chain, read};
 use super::{RandomGoals, Scene, SceneOptions};
 use crate::error::Result;
 use crate::obstacle::Obstacle;
@@ -26,8 +26,7 @@ pub fn load_reference(path: &Path, robots_dir: Option<&Path>) -> Result<Vec<Scen
     let text = read(path)?;
     let origin = path.display().to_string();
     let ctx = Ctx(&origin);
-    let file: RefFile =
-        from_json(&text).map_err(|e| ctx.plain(e))?;
+    let file: RefFile = from_json(&text).map_err(|e| ctx.plain(e))?;
     if file.format != "spheres-v1" {
         return Err(ctx.field(
             "format",

@@ -22,7 +22,9 @@ pub(super) fn scene_error(path: &str, message: String) -> Error {
 /// Parses JSON into `T`; an error names the field where it went wrong
 /// (`goals[0].position: invalid length 4, expected an array of length 3 at
 /// line 1 column 71`).
-pub(super) fn from_json<T: serde::de::DeserializeOwned>(text: &str) -> std::result::Result<T, String> {
+pub(super) fn from_json<T: serde::de::DeserializeOwned>(
+    text: &str,
+) -> std::result::Result<T, String> {
     let mut de = serde_json::Deserializer::from_str(text);
     let value: T = serde_path_to_error::deserialize(&mut de).map_err(|e| {
         let path = e.path().to_string();
@@ -39,7 +41,9 @@ pub(super) fn from_json<T: serde::de::DeserializeOwned>(text: &str) -> std::resu
 
 /// Parses TOML into `T`; an error names the field where it went wrong and
 /// shows the line.
-pub(super) fn from_toml<T: serde::de::DeserializeOwned>(text: &str) -> std::result::Result<T, String> {
+pub(super) fn from_toml<T: serde::de::DeserializeOwned>(
+    text: &str,
+) -> std::result::Result<T, String> {
     let invalid = |e: toml::de::Error| format!("invalid TOML: {}", e.to_string().trim_end());
     let de = toml::Deserializer::parse(text).map_err(invalid)?;
     serde_path_to_error::deserialize(de).map_err(|e| {
@@ -108,7 +112,11 @@ impl Ctx<'_> {
         }
     }
 
-    pub(super) fn unit3(&self, field: impl fmt::Display, v: [f64; 3]) -> Result<Unit<Vector3<f64>>> {
+    pub(super) fn unit3(
+        &self,
+        field: impl fmt::Display,
+        v: [f64; 3],
+    ) -> Result<Unit<Vector3<f64>>> {
         let field = field.to_string();
         let v = self.vec3(&field, v)?;
         Unit::try_new(v, 1e-12)
@@ -116,7 +124,11 @@ impl Ctx<'_> {
     }
 
     /// `[x, y, z, w]`, normalised.
-    pub(super) fn quaternion(&self, field: impl fmt::Display, q: [f64; 4]) -> Result<UnitQuaternion<f64>> {
+    pub(super) fn quaternion(
+        &self,
+        field: impl fmt::Display,
+        q: [f64; 4],
+    ) -> Result<UnitQuaternion<f64>> {
         if !q.iter().all(|x| x.is_finite()) {
             return Err(self.field(field, format!("must be finite numbers, got {q:?}")));
         }
@@ -132,7 +144,11 @@ impl Ctx<'_> {
     }
 
     /// Roll, pitch, yaw about fixed x, y, z (URDF convention).
-    pub(super) fn rpy(&self, field: impl fmt::Display, rpy: [f64; 3]) -> Result<UnitQuaternion<f64>> {
+    pub(super) fn rpy(
+        &self,
+        field: impl fmt::Display,
+        rpy: [f64; 3],
+    ) -> Result<UnitQuaternion<f64>> {
         let v = self.vec3(field, rpy)?;
         Ok(UnitQuaternion::from_euler_angles(v.x, v.y, v.z))
     }

@@ -66,11 +66,16 @@ impl Solver {
         let polish = self.setup.config.polish;
         let strict = tr.cost_tolerance;
         if polish {
-            tr.cost_tolerance = tr.cost_tolerance.max(self.setup.config.tuning.polish_handoff);
+            tr.cost_tolerance = tr
+                .cost_tolerance
+                .max(self.setup.config.tuning.polish_handoff);
         }
         let budget = tr.max_iterations;
         let (probe, stall_ratio) = if setup.obstacles.is_empty() {
-            (self.setup.config.tuning.polish_probe, self.setup.config.tuning.stall_ratio)
+            (
+                self.setup.config.tuning.polish_probe,
+                self.setup.config.tuning.stall_ratio,
+            )
         } else {
             (
                 self.setup.config.tuning.polish_probe_among_obstacles,
@@ -236,7 +241,12 @@ impl Solver {
         let mut total: Option<Report> = None;
         for k in 1..stages {
             let used = total.map_or(0, |t| t.iterations);
-            stage_tr.max_iterations = self.setup.config.tuning.continuation_iterations.min(cap - used);
+            stage_tr.max_iterations = self
+                .setup
+                .config
+                .tuning
+                .continuation_iterations
+                .min(cap - used);
             // Fixed anchors move with the stage's goal; free ones start there
             // and then follow their known distances.
             self.anchor_at(graph, chain, &path.at(k as f64 / stages as f64), k == 1);

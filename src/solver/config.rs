@@ -368,19 +368,39 @@ mod tests {
             margin: f64::NAN,
             ..Config::default()
         };
-        assert!(c.validate().unwrap_err().to_string().contains("config.margin"));
+        assert!(
+            c.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("config.margin")
+        );
         let mut c = Config::default();
         c.tuning.stall_ratio = 1.5;
-        assert!(c.validate().unwrap_err().to_string().contains("tuning.stall_ratio"));
+        assert!(
+            c.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("tuning.stall_ratio")
+        );
         let o = Options {
             max_attempts: 0,
             ..Options::default()
         };
-        assert!(o.validate().unwrap_err().to_string().contains("options.max_attempts"));
+        assert!(
+            o.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("options.max_attempts")
+        );
         let o = Options {
             position_tolerance: -1.0,
             ..Options::default()
         };
-        assert!(o.validate().unwrap_err().to_string().contains("position_tolerance"));
+        assert!(
+            o.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("position_tolerance")
+        );
     }
 }

@@ -22,8 +22,8 @@ mod solution;
 mod starts;
 
 pub use config::{
-    Anchors, Config, Continuation, GraphSettings, Options, PolishSettings, Preconditioner,
-    QpMode, TrustRegionSettings, Tuning,
+    Anchors, Config, Continuation, GraphSettings, Options, PolishSettings, Preconditioner, QpMode,
+    TrustRegionSettings, Tuning,
 };
 pub use solution::{Failures, Solution, Status};
 
@@ -477,7 +477,9 @@ fn redundant(chain: &Chain, goal: &Goal) -> bool {
 }
 
 /// How far (metres) `goal` lies beyond what the chain can reach; ≤ 0 when it
-/// may be reachable.
+/// may be reachable. Beyond reach: farther from the shoulder than the chain
+/// is long (for a pose goal, its last joint's origin farther than the links
+/// after the first), or, for a planar chain, off its plane by `|z|`.
 pub fn unreachable_by(chain: &Chain, goal: &Goal) -> f64 {
     let shoulder = chain.shoulder();
     let mut excess = (goal.point() - shoulder).norm() - chain.reach();
@@ -492,6 +494,13 @@ pub fn unreachable_by(chain: &Chain, goal: &Goal) -> f64 {
             .sum();
         let d = (last.translation.vector - shoulder.coords).norm();
         excess = excess.max(d - reach);
+    }
+    if chain.kind == ChainKind::Planar {
+        // A planar chain moves in its base's xy plane only.
+        let z = goal.point().z.abs();
+        if z > 1e-12 {
+            excess = excess.max(z);
+        }
     }
     excess
 }

@@ -238,7 +238,6 @@ pub(crate) struct BatchArgs {
     pub(crate) json: bool,
 }
 
-
 /// Milliseconds ≥ 0 that fit a [`Duration`](std::time::Duration), for
 /// `--time-budget-ms`.
 pub(crate) fn budget_ms(text: &str) -> Result<std::time::Duration, String> {

@@ -205,7 +205,11 @@ fn solve_scenes(path: &Path, a: &SolveArgs) -> edmik::Result<ExitCode> {
         match json.as_mut() {
             Some(j) => j.scene(&scene.name, &scene.chain.name),
             None => {
-                outln!("scene {} ({}): {asked} goal(s)", scene.name, scene.chain.name);
+                outln!(
+                    "scene {} ({}): {asked} goal(s)",
+                    scene.name,
+                    scene.chain.name
+                );
                 for w in &warnings {
                     outln!("  warning: {w}");
                 }
@@ -323,7 +327,9 @@ pub(crate) fn batch(a: BatchArgs) -> edmik::Result<ExitCode> {
             Ok(run) => {
                 if !a.json {
                     let ab = |f: fn(&eval::Ablation) -> f64| {
-                        run.ablation.as_ref().map_or("-".to_string(), |x| print::pct(f(x)))
+                        run.ablation
+                            .as_ref()
+                            .map_or("-".to_string(), |x| print::pct(f(x)))
                     };
                     progress.suspend(|| {
                         outln!(
@@ -384,4 +390,3 @@ pub(crate) fn batch(a: BatchArgs) -> edmik::Result<ExitCode> {
         ExitCode::from(2)
     })
 }
-

@@ -104,7 +104,7 @@ pub(crate) fn solution(solver: &Solver, label: &str, sol: &Solution) {
     let chain = solver.chain();
     outln!("{label}: {}", sol.status.as_str());
     if let edmik::Status::Unreachable { excess } = sol.status {
-        outln!("  the goal lies {excess:.4} m beyond the chain's reach");
+        outln!("  the goal lies {excess:.4} m beyond what the chain can reach");
         return;
     }
     for (j, q) in chain.joints.iter().zip(&sol.q) {
@@ -112,7 +112,8 @@ pub(crate) fn solution(solver: &Solver, label: &str, sol: &Solution) {
     }
     outln!(
         "  position error {:.3e} m, orientation error {:.3e} rad",
-        sol.position_error, sol.orientation_error
+        sol.position_error,
+        sol.orientation_error
     );
     if let Some(c) = sol.clearance {
         outln!(
