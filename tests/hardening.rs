@@ -446,3 +446,14 @@ fn a_scene_with_no_collision_free_configuration_says_so_in_its_json() {
     let warnings = scene["warnings"].to_string();
     assert!(warnings.contains("no goals"), "{warnings}");
 }
+
+#[test]
+fn a_scene_without_goals_is_bad_input_for_solve() {
+    // It printed "0 goal(s)" and exited 0.
+    let path = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("no-goals.toml");
+    std::fs::write(&path, "[robot]\nbuiltin = \"planar-3\"\n").unwrap();
+    let out = edmik(&["solve", path.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("no-goals.toml") && stderr.contains("neither goals"), "{stderr}");
+}

@@ -177,6 +177,12 @@ fn solve_scenes(path: &Path, a: &SolveArgs) -> edmik::Result<ExitCode> {
     let mut json = a.json.then(print::SceneStream::new);
     let mut solved = true;
     for scene in &scenes {
+        if scene.goals.is_empty() && scene.random_goals.is_none() {
+            return Err(edmik::Error::Scene {
+                path: scene.path.display().to_string(),
+                message: "the scene has neither goals nor random_goals: nothing to solve".into(),
+            });
+        }
         let (config, options) = a.pipeline.pipeline();
         let (config, options) =
             eval::scene_pipeline(scene, (&config, &options), &a.pipeline.overrides());
