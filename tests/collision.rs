@@ -373,9 +373,25 @@ fn ur10_reference_scene_agrees_with_closed_form() {
     assert!((got.distance - want.distance).abs() < 1e-9);
     assert_eq!((got.link, got.other), (want.link, want.other));
 
+    let (hits, misses) = sample_against_closed_form(&scene, &model, 500);
+    // The scene file says about a third of uniform configurations collide.
+    assert!(
+        hits > 100 && misses > 200,
+        "{hits} colliding, {misses} clear"
+    );
+}
+
+/// Checks parry's clearance against the closed form at `n` random
+/// configurations (seed 7); how many collide and how many are clear.
+fn sample_against_closed_form(
+    scene: &RefScene,
+    model: &CollisionModel,
+    n: usize,
+) -> (usize, usize) {
+    let chain = &scene.chain;
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let (mut hits, mut misses) = (0, 0);
-    for _ in 0..500 {
+    for _ in 0..n {
         let q = chain.random_config(&mut rng);
         let frames = frames_of(chain, &q);
         let got = model.clearance(chain, &frames).unwrap();
@@ -386,11 +402,7 @@ fn ur10_reference_scene_agrees_with_closed_form() {
             misses += 1;
         }
     }
-    // The scene file says about a third of uniform configurations collide.
-    assert!(
-        hits > 100 && misses > 200,
-        "{hits} colliding, {misses} clear"
-    );
+    (hits, misses)
 }
 
 #[test]
@@ -402,19 +414,7 @@ fn ur10_among_a_bundled_scene_agrees_with_closed_form() {
     let chain = &scene.chain;
     assert_eq!(scene.capsules.len(), 7);
     let model = CollisionModel::new(chain, &scene.obstacles(), &CollisionSettings::default());
-    let mut rng = ChaCha8Rng::seed_from_u64(7);
-    let (mut hits, mut misses) = (0, 0);
-    for _ in 0..500 {
-        let q = chain.random_config(&mut rng);
-        let frames = frames_of(chain, &q);
-        let got = model.clearance(chain, &frames).unwrap();
-        scene.check(&frames, &got);
-        if got.distance < 0.0 {
-            hits += 1;
-        } else {
-            misses += 1;
-        }
-    }
+    let (hits, misses) = sample_against_closed_form(&scene, &model, 500);
     assert!(
         hits > 300 && misses > 25,
         "{hits} colliding, {misses} clear"
