@@ -28,6 +28,9 @@ pub(crate) enum Command {
     Solve(SolveArgs),
     /// Run the random goals of scene files and print success and timing per scene.
     Batch(BatchArgs),
+    /// Combine shards' records (`edmik batch --jsonl FILE --shard K/N`) into
+    /// the summary one unsharded batch prints.
+    Merge(MergeArgs),
 }
 
 #[derive(clap::Args)]
@@ -224,6 +227,15 @@ pub(crate) struct BatchArgs {
     /// Worker threads, at least 1 (answers do not depend on it; timings do).
     #[arg(long, default_value_t = 1, value_parser = at_least_one)]
     pub(crate) threads: usize,
+    /// Write one JSON record per goal to FILE as it finishes (`-`: standard
+    /// output, the summary then goes to standard error). An existing FILE of
+    /// the same batch and shard is resumed: its goals are not run again.
+    #[arg(long, value_name = "FILE")]
+    pub(crate) jsonl: Option<PathBuf>,
+    /// Run a deterministic part K/N of the goals (goal g of the batch when
+    /// g mod N = K); `edmik merge` combines the parts.
+    #[arg(long, default_value = "0/1", value_parser = shard)]
+    pub(crate) shard: eval::Shard,
     /// No progress bar (it is drawn on standard error only when that is a
     /// terminal).
     #[arg(long, short)]
@@ -240,6 +252,22 @@ pub(crate) struct BatchArgs {
 
 /// Milliseconds ≥ 0 that fit a [`Duration`](std::time::Duration), for
 /// `--time-budget-ms`.
+/// `K/N`, for `--shard`.
+pub(crate) fn shard(text: &str) -> Result<eval::Shard, String> {
+    text.parse()
+}
+
+#[derive(clap::Args)]
+pub(crate) struct MergeArgs {
+    /// Record files written by `edmik batch --jsonl` (the shards of one
+    /// batch, in any order).
+    #[arg(required = true)]
+    pub(crate) files: Vec<PathBuf>,
+    /// Print JSON (the document `edmik batch --json` prints).
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
 pub(crate) fn budget_ms(text: &str) -> Result<std::time::Duration, String> {
     let max = edmik::error::MAX_BUDGET_MS;
     text.parse::<f64>()

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use edmik::eval::{self, GoalAnswer, Row};
 use edmik::{Chain, Goal, Solution, Solver, Status};
 
-use crate::args::{self, BatchArgs, SolveArgs, StartArg, Suite, TableArgs};
+use crate::args::{self, BatchArgs, MergeArgs, SolveArgs, StartArg, Suite, TableArgs};
 use crate::print;
 
 /// `edmik table`: the paper's Table 1, or the free-space suite.
@@ -192,17 +192,12 @@ fn solve_scenes(path: &Path, a: &SolveArgs) -> edmik::Result<ExitCode> {
         // Random goals are drawn one at a time as they are solved: memory
         // does not grow with their number.
         let mut draws = None;
-        let goals: Box<dyn Iterator<Item = Goal>> = match scene.random_goals {
+        let goals: Box<dyn Iterator<Item = (usize, Goal)>> = match scene.random_goals {
             Some(rg) if scene.goals.is_empty() => {
-                draws = Some(eval::GoalDraws::new(
-                    &solver,
-                    rg.count,
-                    rg.seed,
-                    eval::MAX_GOAL_DRAWS,
-                ));
+                draws = Some(eval::GoalDraws::new(&solver, rg.count, rg.seed));
                 Box::new(std::iter::from_fn(|| draws.as_mut()?.next()))
             }
-            _ => Box::new(scene.goals.iter().copied()),
+            _ => Box::new(scene.goals.iter().copied().enumerate()),
         };
         let asked = match scene.random_goals {
             Some(rg) if scene.goals.is_empty() => rg.count,
@@ -223,7 +218,9 @@ fn solve_scenes(path: &Path, a: &SolveArgs) -> edmik::Result<ExitCode> {
         }
         let mut previous: Option<Vec<f64>> = None;
         let base_seed = solver.options().seed;
-        for (i, goal) in goals.enumerate() {
+        let mut made = 0;
+        for (i, goal) in goals {
+            made += 1;
             solver.set_seed(eval::goal_seed(base_seed, i));
             let sol = match (&previous, a.warm_start) {
                 (Some(p), true) => solver.track(&goal, p)?,
@@ -239,20 +236,9 @@ fn solve_scenes(path: &Path, a: &SolveArgs) -> edmik::Result<ExitCode> {
             }
         }
         if let Some(d) = &draws {
-            if d.made() == 0 {
-                solved = false;
-                warnings.push(format!(
-                    "no goals: no collision-free configuration within the joint limits in {} random draws",
-                    d.draws()
-                ));
-            } else if d.made() < asked {
-                warnings.push(format!(
-                    "only {} of {asked} random goals drawn: collision-free configurations are rare ({} in {} draws)",
-                    d.made(),
-                    d.made(),
-                    d.draws()
-                ));
-            }
+            let more = eval::draw_warnings(asked, made, d.no_free_configuration());
+            solved &= made > 0;
+            warnings.extend(more);
         }
         match json.as_mut() {
             Some(j) => j.end_scene(&warnings),
@@ -273,28 +259,18 @@ fn solve_scenes(path: &Path, a: &SolveArgs) -> edmik::Result<ExitCode> {
     })
 }
 
-/// `edmik batch`: every scene's goals, a summary per scene.
+/// `edmik batch`: every scene's goals, a summary per scene; with `--jsonl`
+/// a record per goal as it finishes, with `--shard` a part of the batch.
 pub(crate) fn batch(a: BatchArgs) -> edmik::Result<ExitCode> {
     let (config, options) = a.pipeline.pipeline();
-    let mut runs = Vec::new();
-    let mut errors = Vec::new();
-    if !a.json {
-        outln!(
-            "{:<28} {:<14} {:>5} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}",
-            "scene",
-            "robot",
-            "goals",
-            "success%",
-            "free%",
-            "mean ms",
-            "median",
-            "p95",
-            "EDM%",
-            "+polish%"
-        );
-    }
-    let mut named = vec![false; a.only.len()];
+    let mut merge = eval::Merge::default();
+    let mut sink = match &a.jsonl {
+        Some(path) if path.as_os_str() == "-" => print::Records::stdout(),
+        Some(path) => print::Records::resume(path, &mut merge, a.shard)?,
+        None => print::Records::none(),
+    };
     let mut scenes = Vec::new();
+    let mut errors = Vec::new();
     for path in &a.scenes {
         match edmik::scene::load_any(path, a.robots.as_deref()) {
             Ok(s) => scenes.extend(s),
@@ -308,6 +284,7 @@ pub(crate) fn batch(a: BatchArgs) -> edmik::Result<ExitCode> {
         }
     }
     if !a.only.is_empty() {
+        let mut named = vec![false; a.only.len()];
         scenes.retain(|scene| match a.only.iter().position(|n| *n == scene.name) {
             Some(k) => {
                 named[k] = true;
@@ -315,84 +292,86 @@ pub(crate) fn batch(a: BatchArgs) -> edmik::Result<ExitCode> {
             }
             None => false,
         });
-    }
-    let total: usize = scenes.iter().map(eval::goal_count).sum();
-    let progress = print::Progress::new(total, a.quiet);
-    for (k, scene) in scenes.iter().enumerate() {
-        progress.scene(k, scenes.len(), &scene.name);
-        let run = eval::run_scene(
-            scene,
-            (&config, &options),
-            &a.pipeline.overrides(),
-            a.threads,
-            !a.no_ablation,
-            &mut |done| progress.goals(done),
-        );
-        progress.scene_done(eval::goal_count(scene));
-        match run {
-            Ok(run) => {
-                if !a.json {
-                    let ab = |f: fn(&eval::Ablation) -> f64| {
-                        run.ablation
-                            .as_ref()
-                            .map_or("-".to_string(), |x| print::pct(f(x)))
-                    };
-                    progress.suspend(|| {
-                        outln!(
-                            "{:<28} {:<14} {:>5} {:>8} {:>8} {:>8.3} {:>8.3} {:>8.3} {:>8} {:>8}",
-                            run.scene,
-                            run.robot,
-                            run.goals,
-                            print::pct(run.success_rate),
-                            print::pct(run.collision_free_rate),
-                            run.timing.mean_ms,
-                            run.timing.median_ms,
-                            run.timing.p95_ms,
-                            ab(|x| x.edm_only.success_rate),
-                            ab(|x| x.edm_polish.success_rate),
-                        );
-                        for w in &run.warnings {
-                            outln!("    warning: {w}");
-                        }
-                    });
-                }
-                runs.push(run);
-            }
-            Err(e) => {
-                let msg = format!("{}: {e}", scene.name);
-                progress.suspend(|| {
-                    if a.json {
-                        eprintln!("edmik: {msg}");
-                    } else {
-                        outln!("{:<28} {:<14} error: {e}", scene.name, scene.chain.name);
-                    }
-                });
-                errors.push(eval::SceneError {
-                    scene: scene.name.clone(),
-                    error: e,
-                });
-            }
+        for (name, _) in a.only.iter().zip(&named).filter(|(_, found)| !**found) {
+            let e = format!("--only: no scene named {name:?} in the files given");
+            eprintln!("edmik: {e}");
+            errors.push(eval::SceneError {
+                scene: name.clone(),
+                error: e,
+            });
         }
     }
+    for e in errors {
+        let r = eval::Record::Error(e);
+        sink.write(&r)
+            .map_err(|e| edmik::Error::Invalid(format!("writing the records: {e}")))?;
+        merge.absorb(&r).map_err(edmik::Error::Invalid)?;
+    }
+    let total: usize = scenes.iter().map(eval::goal_count).sum::<usize>() / a.shard.count.max(1);
+    let progress = print::Progress::new(total, a.quiet);
+    let mut before = 0;
+    let mut at = usize::MAX;
+    let counts: Vec<usize> = scenes
+        .iter()
+        .map(|s| eval::goal_count(s) / a.shard.count.max(1))
+        .collect();
+    let run = eval::run_batch(
+        &scenes,
+        ((&config, &options), &a.pipeline.overrides()),
+        &eval::BatchOptions {
+            threads: a.threads,
+            ablation: !a.no_ablation,
+            shard: a.shard,
+        },
+        &mut merge,
+        &mut |r| sink.write(r),
+        &mut |k, done| {
+            if k != at {
+                if at != usize::MAX {
+                    before += counts[at];
+                }
+                at = k;
+                progress.scene(k, scenes.len(), &scenes[k].name);
+            }
+            progress.goals(before + done);
+        },
+    );
     progress.finish();
-    for (name, _) in a.only.iter().zip(&named).filter(|(_, found)| !**found) {
-        let e = format!("--only: no scene named {name:?} in the files given");
-        eprintln!("edmik: {e}");
-        errors.push(eval::SceneError {
-            scene: name.clone(),
-            error: e,
-        });
-    }
-    let failed = !errors.is_empty();
-    if a.json {
-        print::json(&eval::BatchReport {
-            scenes: runs,
-            errors,
-        });
-    }
-    Ok(if !failed {
-        ExitCode::SUCCESS
-    } else {
+    sink.finish()?;
+    run.map_err(|e| edmik::Error::Invalid(format!("writing the records: {e}")))?;
+    let report = merge.report();
+    let failed = !report.errors.is_empty();
+    // With the records on standard output, the summary goes to standard error.
+    print::batch_report(&report, a.json, a.jsonl.as_deref() == Some(Path::new("-")));
+    Ok(if failed {
         ExitCode::from(2)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+/// `edmik merge`: the summary of shards' records, as one unsharded batch
+/// would print it.
+pub(crate) fn merge(a: MergeArgs) -> edmik::Result<ExitCode> {
+    let mut merge = eval::Merge::default();
+    for path in &a.files {
+        print::Records::read(path, &mut merge)?;
+    }
+    let mut report = merge.report();
+    for (scene, missing) in merge.incomplete() {
+        let w = format!(
+            "{missing} goals have no record: a shard not merged, or not finished (rerun it with the same arguments to resume it)"
+        );
+        eprintln!("edmik: {scene}: {w}");
+        if let Some(run) = report.scenes.iter_mut().find(|r| r.scene == scene) {
+            run.warnings.push(w);
+        }
+    }
+    let failed = !report.errors.is_empty();
+    print::batch_report(&report, a.json, false);
+    Ok(if failed {
+        ExitCode::from(2)
+    } else {
+        ExitCode::SUCCESS
     })
 }

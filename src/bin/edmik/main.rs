@@ -24,6 +24,7 @@ fn main() -> ExitCode {
         Command::Table(a) => commands::table(a),
         Command::Solve(a) => commands::solve(a),
         Command::Batch(a) => commands::batch(a),
+        Command::Merge(a) => commands::merge(a),
     };
     match result {
         Ok(code) => code,

@@ -144,8 +144,6 @@ pub(crate) fn solution(solver: &Solver, label: &str, sol: &Solution) {
 /// standard error is a terminal and not `quiet`.
 pub(crate) struct Progress {
     bar: indicatif::ProgressBar,
-    /// Goals of the scenes finished.
-    before: std::cell::Cell<u64>,
 }
 
 impl Progress {
@@ -162,10 +160,7 @@ impl Progress {
         ) {
             bar.set_style(style.progress_chars("=> "));
         }
-        Progress {
-            bar,
-            before: std::cell::Cell::new(0),
-        }
+        Progress { bar }
     }
 
     /// Scene `k` of `n`, named `name`, begins.
@@ -174,24 +169,179 @@ impl Progress {
         self.bar.set_message(name.to_string());
     }
 
-    /// `done` goals of the running scene are done.
+    /// `done` goals of the batch are done.
     pub(crate) fn goals(&self, done: usize) {
-        self.bar.set_position(self.before.get() + done as u64);
-    }
-
-    /// The running scene, of `goals` goals, is done.
-    pub(crate) fn scene_done(&self, goals: usize) {
-        self.before.set(self.before.get() + goals as u64);
-        self.bar.set_position(self.before.get());
-    }
-
-    /// Runs `f` (which prints) with the bar out of the way.
-    pub(crate) fn suspend(&self, f: impl FnOnce()) {
-        self.bar.suspend(f);
+        self.bar.set_position(done as u64);
     }
 
     /// Removes the bar.
     pub(crate) fn finish(&self) {
         self.bar.finish_and_clear();
+    }
+}
+
+/// Where a batch's records go: nowhere, standard output, or a file (a file
+/// of the same batch and shard is resumed).
+pub(crate) enum Records {
+    None,
+    Stdout,
+    File {
+        path: std::path::PathBuf,
+        out: std::io::BufWriter<std::fs::File>,
+    },
+}
+
+impl Records {
+    pub(crate) fn none() -> Records {
+        Records::None
+    }
+
+    pub(crate) fn stdout() -> Records {
+        Records::Stdout
+    }
+
+    /// Appends to `path`, after reading its records into `merge` (a torn last
+    /// line, from a run that was killed, is cut off). An error where the file
+    /// holds another shard's records.
+    pub(crate) fn resume(
+        path: &std::path::Path,
+        merge: &mut edmik::eval::Merge,
+        shard: edmik::eval::Shard,
+    ) -> edmik::Result<Records> {
+        let io = |e| edmik::Error::Io {
+            path: path.display().to_string(),
+            source: e,
+        };
+        if path.exists() {
+            let good = Records::read(path, merge)?;
+            let file = std::fs::OpenOptions::new().write(true).open(path).map_err(io)?;
+            file.set_len(good).map_err(io)?;
+            if let Some(other) = merge.shard()
+                && other != shard.to_string()
+            {
+                return Err(edmik::Error::Invalid(format!(
+                    "{}: holds the records of shard {other}, not {shard}: give another --jsonl file",
+                    path.display()
+                )));
+            }
+        }
+        let file = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(path)
+            .map_err(io)?;
+        Ok(Records::File {
+            path: path.to_path_buf(),
+            out: std::io::BufWriter::new(file),
+        })
+    }
+
+    /// Reads the records of `path` into `merge`; the length of its complete
+    /// records in bytes (a torn last line is left out).
+    pub(crate) fn read(path: &std::path::Path, merge: &mut edmik::eval::Merge) -> edmik::Result<u64> {
+        use std::io::BufRead;
+        let io = |e| edmik::Error::Io {
+            path: path.display().to_string(),
+            source: e,
+        };
+        let mut reader = std::io::BufReader::new(std::fs::File::open(path).map_err(io)?);
+        let (mut good, mut line, mut n) = (0u64, String::new(), 0usize);
+        loop {
+            line.clear();
+            let len = reader.read_line(&mut line).map_err(io)?;
+            if len == 0 {
+                return Ok(good);
+            }
+            n += 1;
+            let complete = line.ends_with('\n');
+            let bad = |message: String| edmik::Error::Scene {
+                path: path.display().to_string(),
+                message,
+            };
+            match serde_json::from_str::<edmik::eval::Record>(&line) {
+                Ok(r) if complete => {
+                    merge
+                        .absorb(&r)
+                        .map_err(|e| bad(format!("line {n}: {e}")))?;
+                    good += len as u64;
+                }
+                // A last line without its end: the run was killed while writing.
+                _ if !complete => return Ok(good),
+                Ok(_) => unreachable!("complete lines are matched above"),
+                Err(e) => return Err(bad(format!("line {n}: not a batch record: {e}"))),
+            }
+        }
+    }
+
+    /// Writes one record as a line.
+    pub(crate) fn write(&mut self, r: &edmik::eval::Record) -> std::io::Result<()> {
+        use std::io::Write;
+        match self {
+            Records::None => Ok(()),
+            Records::Stdout => {
+                line(format_args!("{}", to_json(r)));
+                Ok(())
+            }
+            Records::File { out, .. } => {
+                serde_json::to_writer(&mut *out, r)?;
+                out.write_all(b"\n")
+            }
+        }
+    }
+
+    /// Flushes a file's records.
+    pub(crate) fn finish(&mut self) -> edmik::Result<()> {
+        use std::io::Write;
+        if let Records::File { path, out } = self {
+            out.flush().map_err(|e| edmik::Error::Io {
+                path: path.display().to_string(),
+                source: e,
+            })?;
+        }
+        Ok(())
+    }
+}
+
+/// Prints a batch's summary: a table, or with `json` the JSON document; on
+/// standard error where `to_stderr`.
+pub(crate) fn batch_report(report: &edmik::eval::BatchReport, json: bool, to_stderr: bool) {
+    let say = |text: String| {
+        if to_stderr {
+            eprintln!("{text}");
+        } else {
+            line(format_args!("{text}"));
+        }
+    };
+    if json {
+        say(to_json(report));
+        return;
+    }
+    say(format!(
+        "{:<28} {:<14} {:>5} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}",
+        "scene", "robot", "goals", "success%", "free%", "mean ms", "median", "p95", "EDM%", "+polish%"
+    ));
+    for run in &report.scenes {
+        let ab = |f: fn(&edmik::eval::Ablation) -> f64| {
+            run.ablation.as_ref().map_or("-".to_string(), |x| pct(f(x)))
+        };
+        say(format!(
+            "{:<28} {:<14} {:>5} {:>8} {:>8} {:>8.3} {:>8.3} {:>8.3} {:>8} {:>8}",
+            run.scene,
+            run.robot,
+            run.goals,
+            pct(run.success_rate),
+            pct(run.collision_free_rate),
+            run.timing.mean_ms,
+            run.timing.median_ms,
+            run.timing.p95_ms,
+            ab(|x| x.edm_only.success_rate),
+            ab(|x| x.edm_polish.success_rate),
+        ));
+        for w in &run.warnings {
+            say(format!("    warning: {w}"));
+        }
+    }
+    for e in &report.errors {
+        say(format!("{:<28} error: {}", e.scene, e.error));
     }
 }
