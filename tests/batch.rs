@@ -80,11 +80,16 @@ fn three_shards_merged_equal_one_run_on_the_bundled_scenes() {
     let (code, one, err) = batch(&scenes, &["--json"]);
     assert_eq!(code, Some(0), "{err}");
     let one: Value = serde_json::from_str(&one).unwrap();
-    let files: Vec<PathBuf> = (0..3).map(|k| scratch(&format!("shard-{k}.jsonl"))).collect();
+    let files: Vec<PathBuf> = (0..3)
+        .map(|k| scratch(&format!("shard-{k}.jsonl")))
+        .collect();
     let mut goals = 0;
     for (k, f) in files.iter().enumerate() {
         let shard = format!("{k}/3");
-        let (code, _, err) = batch(&scenes, &["--shard", &shard, "--jsonl", f.to_str().unwrap()]);
+        let (code, _, err) = batch(
+            &scenes,
+            &["--shard", &shard, "--jsonl", f.to_str().unwrap()],
+        );
         assert_eq!(code, Some(0), "{err}");
         let r = records(f);
         let mine = r.iter().filter(|r| r["record"] == "goal").count();
@@ -114,13 +119,23 @@ fn three_shards_merged_equal_one_run_on_the_bundled_scenes() {
 
 #[test]
 fn a_killed_shard_resumes_from_its_file() {
-    let scenes: Vec<String> = ["ur10-octahedron.toml", "panda-table.toml", "iiwa14-free.toml"]
-        .map(|s| root().join("scenes").join(s).display().to_string())
-        .to_vec();
+    let scenes: Vec<String> = [
+        "ur10-octahedron.toml",
+        "panda-table.toml",
+        "iiwa14-free.toml",
+    ]
+    .map(|s| root().join("scenes").join(s).display().to_string())
+    .to_vec();
     let whole = scratch("whole.jsonl");
     let (code, summary, err) = batch(
         &scenes,
-        &["--shard", "1/2", "--jsonl", whole.to_str().unwrap(), "--json"],
+        &[
+            "--shard",
+            "1/2",
+            "--jsonl",
+            whole.to_str().unwrap(),
+            "--json",
+        ],
     );
     assert_eq!(code, Some(0), "{err}");
     // A run killed after 60 records, in the middle of the 61st line.
@@ -135,7 +150,13 @@ fn a_killed_shard_resumes_from_its_file() {
     .unwrap();
     let (code, resumed, err) = batch(
         &scenes,
-        &["--shard", "1/2", "--jsonl", killed.to_str().unwrap(), "--json"],
+        &[
+            "--shard",
+            "1/2",
+            "--jsonl",
+            killed.to_str().unwrap(),
+            "--json",
+        ],
     );
     assert_eq!(code, Some(0), "{err}");
     // Nothing lost, nothing twice: the same records in the same order, and
@@ -147,11 +168,17 @@ fn a_killed_shard_resumes_from_its_file() {
     );
     assert_eq!(timeless(&a)["scenes"], timeless(&b)["scenes"]);
     // A finished file resumed runs nothing and keeps its records.
-    let (code, _, _) = batch(&scenes, &["--shard", "1/2", "--jsonl", killed.to_str().unwrap()]);
+    let (code, _, _) = batch(
+        &scenes,
+        &["--shard", "1/2", "--jsonl", killed.to_str().unwrap()],
+    );
     assert_eq!(code, Some(0));
     assert_eq!(records(&killed), records(&whole));
     // Another shard's file is refused.
-    let (code, _, err) = batch(&scenes, &["--shard", "0/2", "--jsonl", killed.to_str().unwrap()]);
+    let (code, _, err) = batch(
+        &scenes,
+        &["--shard", "0/2", "--jsonl", killed.to_str().unwrap()],
+    );
     assert_eq!(code, Some(2));
     assert!(err.contains("shard 1/2"), "{err}");
 }
@@ -161,7 +188,10 @@ fn records_hold_each_goal_and_do_not_depend_on_the_thread_count() {
     let scenes = vec![root().join("scenes/ur10-cube.toml").display().to_string()];
     let (one, two) = (scratch("t1.jsonl"), scratch("t2.jsonl"));
     for (file, threads) in [(&one, "1"), (&two, "2")] {
-        let (code, _, err) = batch(&scenes, &["--threads", threads, "--jsonl", file.to_str().unwrap()]);
+        let (code, _, err) = batch(
+            &scenes,
+            &["--threads", threads, "--jsonl", file.to_str().unwrap()],
+        );
         assert_eq!(code, Some(0), "{err}");
     }
     let r = records(&one);
@@ -177,7 +207,11 @@ fn records_hold_each_goal_and_do_not_depend_on_the_thread_count() {
         assert!(g["ablation"]["edm_only"]["status"].is_string());
     }
     // Every goal of this scene is solved and clear, and its record says so.
-    assert!(goals.iter().all(|g| g["status"] == "solved" && g["collision_free"] == true));
+    assert!(
+        goals
+            .iter()
+            .all(|g| g["status"] == "solved" && g["collision_free"] == true)
+    );
 }
 
 #[test]
@@ -185,7 +219,10 @@ fn records_on_standard_output_leave_the_summary_to_standard_error() {
     let scenes = vec![root().join("scenes/panda-table.toml").display().to_string()];
     let (code, out, err) = batch(&scenes, &["--jsonl", "-", "--json", "--no-ablation"]);
     assert_eq!(code, Some(0), "{err}");
-    let lines: Vec<Value> = out.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let lines: Vec<Value> = out
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
     assert_eq!(lines.len(), 5, "a header and four goals");
     let summary: Value = serde_json::from_str(err.trim()).unwrap();
     assert_eq!(summary["scenes"][0]["goals"], 4);
@@ -201,13 +238,95 @@ fn bad_shards_and_foreign_records_are_bad_input() {
     // Records of two different batches under one scene index.
     let (a, b) = (scratch("a.jsonl"), scratch("b.jsonl"));
     batch(&scenes, &["--jsonl", a.to_str().unwrap(), "--no-ablation"]);
-    let other = vec![root().join("scenes/ur10-unreachable.toml").display().to_string()];
+    let other = vec![
+        root()
+            .join("scenes/ur10-unreachable.toml")
+            .display()
+            .to_string(),
+    ];
     batch(&other, &["--jsonl", b.to_str().unwrap(), "--no-ablation"]);
     let (code, _, err) = edmik(&["merge", a.to_str().unwrap(), b.to_str().unwrap()]);
     assert_eq!(code, Some(2));
-    assert!(err.contains("b.jsonl") && err.contains("different"), "{err}");
+    assert!(
+        err.contains("b.jsonl") && err.contains("different"),
+        "{err}"
+    );
     // A file that is not records names its line.
     let (code, _, err) = edmik(&["merge", root().join("Cargo.toml").to_str().unwrap()]);
     assert_eq!(code, Some(2));
-    assert!(err.contains("Cargo.toml") && err.contains("line 1"), "{err}");
+    assert!(
+        err.contains("Cargo.toml") && err.contains("line 1"),
+        "{err}"
+    );
+}
+
+#[test]
+fn generated_scenes_are_reproducible_and_each_has_free_space() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("generated");
+    let again = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("generated-again");
+    for d in [&dir, &again] {
+        let _ = std::fs::remove_dir_all(d);
+        let (code, _, err) = edmik(&[
+            "scenes",
+            "generate",
+            "--urdf",
+            "scenes/robots/panda.urdf",
+            "--base",
+            "panda_link0",
+            "--tip",
+            "panda_link8",
+            "--spheres",
+            "5",
+            "--count",
+            "12",
+            "--seed",
+            "9",
+            "--goals",
+            "3",
+            "--out",
+            d.to_str().unwrap(),
+        ]);
+        assert_eq!(code, Some(0), "{err}");
+    }
+    let files: Vec<PathBuf> = (0..12)
+        .map(|i| dir.join(format!("scene-{i:05}.toml")))
+        .collect();
+    for f in &files {
+        let name = f.file_name().unwrap();
+        assert_eq!(
+            std::fs::read_to_string(f).unwrap(),
+            std::fs::read_to_string(again.join(name)).unwrap(),
+            "the same seed writes the same scene"
+        );
+        let scene = edmik::Scene::load(f).unwrap();
+        assert_eq!(scene.obstacles.len(), 5);
+        // Free space: the scene's random goals can be drawn.
+        let mut solver = edmik::Solver::from_scene(&scene).unwrap();
+        assert!(
+            edmik::eval::probe_free_space(&mut solver, 1).is_ok(),
+            "{}",
+            f.display()
+        );
+    }
+    // Different scenes, not one scene twelve times.
+    let centers = |f: &PathBuf| {
+        let text = std::fs::read_to_string(f).unwrap();
+        text.lines()
+            .filter(|l| l.starts_with("center"))
+            .map(String::from)
+            .collect::<Vec<_>>()
+    };
+    assert_ne!(centers(&files[0]), centers(&files[1]));
+    let names: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
+    let (code, out, err) = batch(&names, &["--no-ablation", "--json"]);
+    assert_eq!(code, Some(0), "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["scenes"].as_array().unwrap().len(), 12);
+    assert!(
+        v["scenes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|s| s["goals"] == 3)
+    );
 }

@@ -461,7 +461,11 @@ fn solve_indexed(
 /// `first + i`), on `threads` threads; the answers do not depend on the
 /// thread count.
 pub fn solve_all(solver: &Solver, goals: &[Goal], first: usize, threads: usize) -> Vec<Solution> {
-    let goals: Vec<(usize, Goal)> = goals.iter().enumerate().map(|(i, g)| (first + i, *g)).collect();
+    let goals: Vec<(usize, Goal)> = goals
+        .iter()
+        .enumerate()
+        .map(|(i, g)| (first + i, *g))
+        .collect();
     solve_indexed(pool(threads).as_ref(), solver, &goals)
 }
 
@@ -743,8 +747,21 @@ impl Merge {
 
 /// Two headers of one scene from different shards agree but for the shard.
 fn same_scene(a: &SceneHeader, b: &SceneHeader) -> bool {
-    (&a.scene, &a.robot, a.goals, &a.warnings, a.no_free_configuration, &a.run)
-        == (&b.scene, &b.robot, b.goals, &b.warnings, b.no_free_configuration, &b.run)
+    (
+        &a.scene,
+        &a.robot,
+        a.goals,
+        &a.warnings,
+        a.no_free_configuration,
+        &a.run,
+    ) == (
+        &b.scene,
+        &b.robot,
+        b.goals,
+        &b.warnings,
+        b.no_free_configuration,
+        &b.run,
+    )
 }
 
 /// FNV-1a of the debug form of how a scene runs.
@@ -799,7 +816,11 @@ pub fn run_batch(
                 continue;
             }
         };
-        let random = scene.goals.is_empty().then_some(scene.random_goals).flatten();
+        let random = scene
+            .goals
+            .is_empty()
+            .then_some(scene.random_goals)
+            .flatten();
         if !merge.has_scene(k) {
             let no_free_configuration = match random {
                 Some(rg) => probe_free_space(&mut solver.clone(), rg.seed).err(),
@@ -827,7 +848,11 @@ pub fn run_batch(
         {
             continue;
         }
-        let todo: Vec<usize> = mine.iter().copied().filter(|&i| !merge.has_goal(k, i)).collect();
+        let todo: Vec<usize> = mine
+            .iter()
+            .copied()
+            .filter(|&i| !merge.has_goal(k, i))
+            .collect();
         let mut done = mine.len() - todo.len();
         progress(k, done);
         for chunk in todo.chunks(CHUNK) {
@@ -903,7 +928,9 @@ fn build_solvers(
         let mut solver =
             Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, config.clone())
                 .map_err(|e| e.to_string())?;
-        solver.set_options(options.clone()).map_err(|e| e.to_string())?;
+        solver
+            .set_options(options.clone())
+            .map_err(|e| e.to_string())?;
         Ok(solver)
     };
     let solver = build(&config, &options)?;

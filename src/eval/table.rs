@@ -360,4 +360,3 @@ pub fn table_rows(
     }
     Ok((rows, notes))
 }
-

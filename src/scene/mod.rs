@@ -18,9 +18,11 @@
 //! [`load_any`] either ([`FileKind::detect`] tells them apart). This module
 //! is the outer ring: it uses the library as a user does.
 
+mod generate;
 mod reference;
 mod schema;
 
+pub use generate::SceneSet;
 pub use reference::load_reference;
 
 use std::path::{Path, PathBuf};

@@ -28,6 +28,9 @@ pub(crate) enum Command {
     Solve(SolveArgs),
     /// Run the random goals of scene files and print success and timing per scene.
     Batch(BatchArgs),
+    /// Scene files: `edmik scenes generate` writes random sphere scenes.
+    #[command(subcommand)]
+    Scenes(ScenesCommand),
     /// Combine shards' records (`edmik batch --jsonl FILE --shard K/N`) into
     /// the summary one unsharded batch prints.
     Merge(MergeArgs),
@@ -65,6 +68,10 @@ pub(crate) struct TableArgs {
     pub(crate) start: Option<StartArg>,
     #[command(flatten)]
     pub(crate) pipeline: PipelineArgs,
+    /// No progress bar (it is drawn on standard error only when that is a
+    /// terminal).
+    #[arg(long, short)]
+    pub(crate) quiet: bool,
     /// Print JSON.
     #[arg(long)]
     pub(crate) json: bool,
@@ -255,6 +262,52 @@ pub(crate) struct BatchArgs {
 /// `K/N`, for `--shard`.
 pub(crate) fn shard(text: &str) -> Result<eval::Shard, String> {
     text.parse()
+}
+
+#[derive(Subcommand)]
+pub(crate) enum ScenesCommand {
+    /// Write COUNT random scenes of SPHERES spheres each into OUT, each with
+    /// free space (its spheres placed clear of a random configuration of
+    /// the robot) and random goals: scene-00000.toml, scene-00001.toml, …
+    Generate(GenerateArgs),
+}
+
+#[derive(clap::Args)]
+pub(crate) struct GenerateArgs {
+    /// URDF file of the robot.
+    #[arg(long, conflicts_with = "builtin", requires_all = ["base", "tip"])]
+    pub(crate) urdf: Option<PathBuf>,
+    /// Base link of the chain.
+    #[arg(long)]
+    pub(crate) base: Option<String>,
+    /// Tip link of the chain.
+    #[arg(long)]
+    pub(crate) tip: Option<String>,
+    /// Built-in robot: planar-N or spherical-N.
+    #[arg(long)]
+    pub(crate) builtin: Option<String>,
+    /// Spheres a scene.
+    #[arg(long, value_parser = at_least_one)]
+    pub(crate) spheres: usize,
+    /// Scenes to write.
+    #[arg(long, value_parser = at_least_one)]
+    pub(crate) count: usize,
+    /// Seed of the set: the same seed writes the same scenes.
+    #[arg(long, default_value_t = 0)]
+    pub(crate) seed: u64,
+    /// Random goals a scene asks for.
+    #[arg(long, default_value_t = 100, value_parser = at_least_one)]
+    pub(crate) goals: usize,
+    /// Smallest and largest sphere radius, metres.
+    #[arg(long, value_delimiter = ',', num_args = 2, default_values_t = [0.1, 0.2])]
+    pub(crate) radius: Vec<f64>,
+    /// Clearance of the chain from every sphere at the configuration each
+    /// scene keeps free, metres.
+    #[arg(long, default_value_t = 0.02, value_parser = non_negative)]
+    pub(crate) clearance: f64,
+    /// Folder to write the scenes into (made if missing).
+    #[arg(long)]
+    pub(crate) out: PathBuf,
 }
 
 #[derive(clap::Args)]

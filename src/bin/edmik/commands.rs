@@ -6,7 +6,9 @@ use std::process::ExitCode;
 use edmik::eval::{self, GoalAnswer, Row};
 use edmik::{Chain, Goal, Solution, Solver, Status};
 
-use crate::args::{self, BatchArgs, MergeArgs, SolveArgs, StartArg, Suite, TableArgs};
+use crate::args::{
+    self, BatchArgs, GenerateArgs, MergeArgs, SolveArgs, StartArg, Suite, TableArgs,
+};
 use crate::print;
 
 /// `edmik table`: the paper's Table 1, or the free-space suite.
@@ -71,7 +73,9 @@ pub(crate) fn table(a: TableArgs) -> edmik::Result<ExitCode> {
             "max err m"
         );
     }
-    for spec in &specs {
+    let progress = print::Progress::new(specs.len() * a.trials, a.quiet);
+    for (k, spec) in specs.iter().enumerate() {
+        progress.scene(k, specs.len(), &spec.robot);
         let row = eval::run_row(
             spec,
             a.trials,
@@ -79,6 +83,7 @@ pub(crate) fn table(a: TableArgs) -> edmik::Result<ExitCode> {
             (&config, &options),
             start,
         )?;
+        progress.goals((k + 1) * a.trials);
         if !a.json {
             let name = format!(
                 "{}{}{}",
@@ -103,6 +108,7 @@ pub(crate) fn table(a: TableArgs) -> edmik::Result<ExitCode> {
         }
         rows.push(row);
     }
+    progress.finish();
     if a.json {
         print::json(&eval::TableReport { rows, notes });
     } else {
@@ -374,4 +380,81 @@ pub(crate) fn merge(a: MergeArgs) -> edmik::Result<ExitCode> {
     } else {
         ExitCode::SUCCESS
     })
+}
+
+/// `edmik scenes generate`: random sphere scenes with free space.
+pub(crate) fn generate(a: GenerateArgs) -> edmik::Result<ExitCode> {
+    let io = |path: &Path| {
+        let path = path.display().to_string();
+        move |e| edmik::Error::Io { path, source: e }
+    };
+    std::fs::create_dir_all(&a.out).map_err(io(&a.out))?;
+    let (chain, robot) = match (&a.urdf, &a.builtin) {
+        (Some(u), _) => {
+            let (base, tip) = (
+                a.base.as_deref().unwrap_or(""),
+                a.tip.as_deref().unwrap_or(""),
+            );
+            let chain = Chain::from_urdf_file(u, base, tip)?;
+            let urdf = relative_to(u, &a.out).map_err(io(u))?;
+            let table = format!(
+                "urdf = {}\nbase = {}\ntip = {}",
+                toml_string(&urdf),
+                toml_string(base),
+                toml_string(tip)
+            );
+            (chain, table)
+        }
+        (None, Some(b)) => (
+            Chain::builtin_by_name(b)?,
+            format!("builtin = {}", toml_string(b)),
+        ),
+        (None, None) => {
+            return Err(edmik::Error::Invalid(
+                "give --urdf FILE --base LINK --tip LINK, or --builtin NAME".into(),
+            ));
+        }
+    };
+    let set = edmik::scene::SceneSet {
+        spheres: a.spheres,
+        radius: (a.radius[0], a.radius[1]),
+        clearance: a.clearance,
+        goals: a.goals,
+        seed: a.seed,
+    };
+    for i in 0..a.count {
+        let name = format!("scene-{i:05}");
+        let text = set.scene_toml(&chain, &robot, &name, i as u64)?;
+        let path = a.out.join(format!("{name}.toml"));
+        std::fs::write(&path, text).map_err(io(&path))?;
+    }
+    outln!(
+        "{} scenes of {} spheres for {} in {}",
+        a.count,
+        a.spheres,
+        chain.name,
+        a.out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `path` relative to the folder `dir` (both made absolute first).
+fn relative_to(path: &Path, dir: &Path) -> std::io::Result<String> {
+    let (path, dir) = (path.canonicalize()?, dir.canonicalize()?);
+    let common = path
+        .components()
+        .zip(dir.components())
+        .take_while(|(a, b)| a == b)
+        .count();
+    let mut rel = std::path::PathBuf::new();
+    for _ in dir.components().skip(common) {
+        rel.push("..");
+    }
+    rel.extend(path.components().skip(common));
+    Ok(rel.display().to_string())
+}
+
+/// `s` as a TOML string.
+fn toml_string(s: &str) -> String {
+    serde_json::to_string(s).unwrap_or_else(|_| format!("{s:?}"))
 }

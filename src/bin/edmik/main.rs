@@ -25,6 +25,7 @@ fn main() -> ExitCode {
         Command::Solve(a) => commands::solve(a),
         Command::Batch(a) => commands::batch(a),
         Command::Merge(a) => commands::merge(a),
+        Command::Scenes(args::ScenesCommand::Generate(a)) => commands::generate(a),
     };
     match result {
         Ok(code) => code,

@@ -139,8 +139,9 @@ pub(crate) fn solution(solver: &Solver, label: &str, sol: &Solution) {
     }
 }
 
-/// A progress bar on standard error for a batch: goals done of the total,
-/// the rate and the time left, and the scene running. Drawn only when
+/// A progress bar on standard error for a batch or a table: goals (trials)
+/// done of the total, the rate and the time left, and the scene (row)
+/// running. Drawn only when
 /// standard error is a terminal and not `quiet`.
 pub(crate) struct Progress {
     bar: indicatif::ProgressBar,
@@ -163,9 +164,9 @@ impl Progress {
         Progress { bar }
     }
 
-    /// Scene `k` of `n`, named `name`, begins.
+    /// Part `k` of `n` (a scene, a row), named `name`, begins.
     pub(crate) fn scene(&self, k: usize, n: usize, name: &str) {
-        self.bar.set_prefix(format!("scene {}/{n}", k + 1));
+        self.bar.set_prefix(format!("{}/{n}", k + 1));
         self.bar.set_message(name.to_string());
     }
 
@@ -214,7 +215,10 @@ impl Records {
         };
         if path.exists() {
             let good = Records::read(path, merge)?;
-            let file = std::fs::OpenOptions::new().write(true).open(path).map_err(io)?;
+            let file = std::fs::OpenOptions::new()
+                .write(true)
+                .open(path)
+                .map_err(io)?;
             file.set_len(good).map_err(io)?;
             if let Some(other) = merge.shard()
                 && other != shard.to_string()
@@ -238,7 +242,10 @@ impl Records {
 
     /// Reads the records of `path` into `merge`; the length of its complete
     /// records in bytes (a torn last line is left out).
-    pub(crate) fn read(path: &std::path::Path, merge: &mut edmik::eval::Merge) -> edmik::Result<u64> {
+    pub(crate) fn read(
+        path: &std::path::Path,
+        merge: &mut edmik::eval::Merge,
+    ) -> edmik::Result<u64> {
         use std::io::BufRead;
         let io = |e| edmik::Error::Io {
             path: path.display().to_string(),
@@ -318,7 +325,16 @@ pub(crate) fn batch_report(report: &edmik::eval::BatchReport, json: bool, to_std
     }
     say(format!(
         "{:<28} {:<14} {:>5} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}",
-        "scene", "robot", "goals", "success%", "free%", "mean ms", "median", "p95", "EDM%", "+polish%"
+        "scene",
+        "robot",
+        "goals",
+        "success%",
+        "free%",
+        "mean ms",
+        "median",
+        "p95",
+        "EDM%",
+        "+polish%"
     ));
     for run in &report.scenes {
         let ab = |f: fn(&edmik::eval::Ablation) -> f64| {
