@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use edmik::eval::GoalDraws;
+use edmik::eval::draw_goal;
 use edmik::{Chain, Config, Goal, Options, Scene, Solver};
 use rand::prelude::*;
 use rand_chacha::ChaCha8Rng;
@@ -311,7 +311,10 @@ fn run_case(seed: &Seed, text: &str) -> Result<Outcome, String> {
         solver.set_options(few()).map_err(|e| e.to_string())?;
         let goals: Vec<Goal> = if scene.goals.is_empty() {
             let rg = scene.random_goals.map_or((0, 0), |r| (r.count, r.seed));
-            GoalDraws::new(&solver, rg.0, rg.1, 2000).take(2).collect()
+            let mut s = solver.clone();
+            (0..rg.0.min(2) as u64)
+                .filter_map(|i| draw_goal(&mut s, rg.1, i, 2000).ok())
+                .collect()
         } else {
             scene.goals.iter().take(2).copied().collect()
         };

@@ -353,8 +353,9 @@ fn ten_million_random_goals_are_drawn_lazily() {
     let scene = Scene::load(root().join("scenes/iiwa14-free.toml")).unwrap();
     let solver = Solver::from_scene(&scene).unwrap();
     let t = std::time::Instant::now();
-    let first: Vec<Goal> = edmik::eval::GoalDraws::new(&solver, 10_000_000, 1, 20_000_000)
+    let first: Vec<Goal> = edmik::eval::GoalDraws::new(&solver, 10_000_000, 1)
         .take(3)
+        .map(|(_, g)| g)
         .collect();
     assert_eq!(first.len(), 3);
     assert!(t.elapsed().as_secs() < 5);
@@ -444,7 +445,7 @@ fn a_scene_with_no_collision_free_configuration_says_so_in_its_json() {
     let scene = &v["scenes"][0];
     assert_eq!(scene["goals"].as_array().unwrap().len(), 0);
     let warnings = scene["warnings"].to_string();
-    assert!(warnings.contains("no goals"), "{warnings}");
+    assert!(warnings.contains("no goal can be drawn"), "{warnings}");
 }
 
 #[test]

@@ -121,7 +121,7 @@ pub enum Record {
     /// shard that runs the scene.
     Scene(SceneHeader),
     /// One goal's answer.
-    Goal(GoalRecord),
+    Goal(Box<GoalRecord>),
     /// A random goal none of whose draws was collision-free.
     Undrawn {
         /// The scene's place in the batch.
@@ -894,7 +894,7 @@ pub fn run_batch(
                             &answers[j],
                             steps,
                         );
-                        give(Record::Goal(r), merge)?;
+                        give(Record::Goal(Box::new(r)), merge)?;
                     }
                     Err(draws) => give(
                         Record::Undrawn {

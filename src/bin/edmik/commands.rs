@@ -57,22 +57,7 @@ pub(crate) fn table(a: TableArgs) -> edmik::Result<ExitCode> {
         eprintln!("note: {n}");
     }
     let mut rows: Vec<Row> = Vec::new();
-    if !a.json {
-        outln!(
-            "{:<16} {:>7} {:>9} {:>9} {:>9} {:>9} {:>9} {:>8} {:>9} {:>8} {:>10}",
-            "robot",
-            "trials",
-            "success%",
-            "1st try%",
-            "mean ms",
-            "median",
-            "p95",
-            "paper%",
-            "paper ms",
-            "attempts",
-            "max err m"
-        );
-    }
+    let mut lines = Vec::new();
     let progress = print::Progress::new(specs.len() * a.trials, a.quiet);
     for (k, spec) in specs.iter().enumerate() {
         progress.scene(k, specs.len(), &spec.robot);
@@ -84,31 +69,44 @@ pub(crate) fn table(a: TableArgs) -> edmik::Result<ExitCode> {
             start,
         )?;
         progress.goals((k + 1) * a.trials);
-        if !a.json {
-            let name = format!(
-                "{}{}{}",
-                row.robot,
-                if spec.random_limits { "*" } else { "" },
-                if row.extra { " (extra)" } else { "" }
-            );
-            outln!(
-                "{:<16} {:>7} {:>9} {:>9} {:>9.3} {:>9.3} {:>9.3} {:>8} {:>9} {:>8.2} {:>10.1e}",
-                name,
-                row.trials,
-                print::pct(row.success_rate),
-                print::pct(row.first_attempt_rate),
-                row.timing.mean_ms,
-                row.timing.median_ms,
-                row.timing.p95_ms,
-                row.paper_success_rate.map_or("-".into(), print::pct),
-                row.paper_mean_ms.map_or("-".into(), |m| format!("{m:.1}")),
-                row.mean_attempts,
-                row.max_position_error,
-            );
-        }
+        let name = format!(
+            "{}{}{}",
+            row.robot,
+            if spec.random_limits { "*" } else { "" },
+            if row.extra { " (extra)" } else { "" }
+        );
+        lines.push(vec![
+            name,
+            row.trials.to_string(),
+            print::pct(row.success_rate),
+            print::pct(row.first_attempt_rate),
+            format!("{:.3}", row.timing.mean_ms),
+            format!("{:.3}", row.timing.median_ms),
+            format!("{:.3}", row.timing.p95_ms),
+            row.paper_success_rate.map_or("-".into(), print::pct),
+            row.paper_mean_ms.map_or("-".into(), |m| format!("{m:.1}")),
+            format!("{:.2}", row.mean_attempts),
+            format!("{:.1e}", row.max_position_error),
+        ]);
         rows.push(row);
     }
     progress.finish();
+    if !a.json {
+        let header = [
+            "robot",
+            "trials",
+            "success%",
+            "1st try%",
+            "mean ms",
+            "median",
+            "p95",
+            "paper%",
+            "paper ms",
+            "attempts",
+            "max err m",
+        ];
+        outln!("{}", print::text_table(&header, 1, &lines));
+    }
     if a.json {
         print::json(&eval::TableReport { rows, notes });
     } else {

@@ -323,41 +323,55 @@ pub(crate) fn batch_report(report: &edmik::eval::BatchReport, json: bool, to_std
         say(to_json(report));
         return;
     }
-    say(format!(
-        "{:<28} {:<14} {:>5} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}",
-        "scene",
-        "robot",
-        "goals",
-        "success%",
-        "free%",
-        "mean ms",
-        "median",
-        "p95",
-        "EDM%",
-        "+polish%"
-    ));
+    let rows: Vec<Vec<String>> = report
+        .scenes
+        .iter()
+        .map(|run| {
+            let ab = |f: fn(&edmik::eval::Ablation) -> f64| {
+                run.ablation.as_ref().map_or("-".to_string(), |x| pct(f(x)))
+            };
+            vec![
+                run.scene.clone(),
+                run.robot.clone(),
+                run.goals.to_string(),
+                pct(run.success_rate),
+                pct(run.collision_free_rate),
+                format!("{:.3}", run.timing.mean_ms),
+                format!("{:.3}", run.timing.median_ms),
+                format!("{:.3}", run.timing.p95_ms),
+                ab(|x| x.edm_only.success_rate),
+                ab(|x| x.edm_polish.success_rate),
+            ]
+        })
+        .collect();
+    let header = [
+        "scene", "robot", "goals", "success%", "free%", "mean ms", "median", "p95", "EDM%",
+        "+polish%",
+    ];
+    say(text_table(&header, 2, &rows));
     for run in &report.scenes {
-        let ab = |f: fn(&edmik::eval::Ablation) -> f64| {
-            run.ablation.as_ref().map_or("-".to_string(), |x| pct(f(x)))
-        };
-        say(format!(
-            "{:<28} {:<14} {:>5} {:>8} {:>8} {:>8.3} {:>8.3} {:>8.3} {:>8} {:>8}",
-            run.scene,
-            run.robot,
-            run.goals,
-            pct(run.success_rate),
-            pct(run.collision_free_rate),
-            run.timing.mean_ms,
-            run.timing.median_ms,
-            run.timing.p95_ms,
-            ab(|x| x.edm_only.success_rate),
-            ab(|x| x.edm_polish.success_rate),
-        ));
         for w in &run.warnings {
-            say(format!("    warning: {w}"));
+            say(format!("warning: {}: {w}", run.scene));
         }
     }
     for e in &report.errors {
-        say(format!("{:<28} error: {}", e.scene, e.error));
+        say(format!("error: {}: {}", e.scene, e.error));
     }
+}
+
+/// A plain text table (comfy-table, no borders): `header`, then `rows`; the
+/// first `left` columns aligned left, numbers right.
+pub(crate) fn text_table(header: &[&str], left: usize, rows: &[Vec<String>]) -> String {
+    use comfy_table::{CellAlignment, Table, presets};
+    let mut t = Table::new();
+    t.load_style(presets::NOTHING).set_header(header.to_vec());
+    for r in rows {
+        t.add_row(r.clone());
+    }
+    for (i, c) in t.column_iter_mut().enumerate() {
+        if i >= left {
+            c.set_cell_alignment(CellAlignment::Right);
+        }
+    }
+    t.to_string()
 }
