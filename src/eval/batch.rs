@@ -31,8 +31,9 @@ use crate::solver::{Config, Options, Solution, Solver, Status};
 /// looks for any collision-free configuration at all.
 pub const MAX_GOAL_DRAWS: usize = 2_000_000;
 
-/// The stream of the probe: no goal's.
-const PROBE_STREAM: u64 = u64::MAX;
+/// The probe's draws are cut into this many blocks, block `j` from stream
+/// `u64::MAX - j` (no goal's), so threads can share them.
+const PROBE_BLOCKS: usize = 64;
 
 /// Goals drawn and solved at once: the memory a run holds for them.
 const CHUNK: usize = 1024;
@@ -301,10 +302,40 @@ pub fn draw_goal(
 }
 
 /// Whether any collision-free configuration within limits is found in
-/// [`MAX_GOAL_DRAWS`] draws (of a stream no goal uses): `Err` with the draws
+/// [`MAX_GOAL_DRAWS`] draws (of streams no goal uses): `Err` with the draws
 /// where none is.
 pub fn probe_free_space(solver: &mut Solver, seed: u64) -> Result<(), usize> {
-    draw_goal(solver, seed, PROBE_STREAM, MAX_GOAL_DRAWS).map(|_| ())
+    let solver = &*solver;
+    probe_on(None, solver, seed)
+}
+
+/// [`probe_free_space`] on `pool`: the same answer on any number of threads.
+fn probe_on(pool: Option<&rayon::ThreadPool>, solver: &Solver, seed: u64) -> Result<(), usize> {
+    let per_block = MAX_GOAL_DRAWS / PROBE_BLOCKS;
+    let blocks: Vec<u64> = (0..PROBE_BLOCKS as u64).map(|j| u64::MAX - j).collect();
+    let found = std::sync::atomic::AtomicBool::new(false);
+    let hits = par_map(
+        pool,
+        &blocks,
+        || solver.clone(),
+        |s, &stream| {
+            use std::sync::atomic::Ordering::Relaxed;
+            // Once a block has found one, the answer is known.
+            if found.load(Relaxed) {
+                return true;
+            }
+            let hit = draw_goal(s, seed, stream, per_block).is_ok();
+            if hit {
+                found.store(true, Relaxed);
+            }
+            hit
+        },
+    );
+    if hits.iter().any(|h| *h) {
+        Ok(())
+    } else {
+        Err(per_block * PROBE_BLOCKS)
+    }
 }
 
 /// Random goals `0..count` of `seed` ([`draw_goal`]), those that can be
@@ -823,7 +854,7 @@ pub fn run_batch(
             .flatten();
         if !merge.has_scene(k) {
             let no_free_configuration = match random {
-                Some(rg) => probe_free_space(&mut solver.clone(), rg.seed).err(),
+                Some(rg) => probe_on(pool.as_ref(), &solver, rg.seed).err(),
                 None => None,
             };
             give(
