@@ -313,7 +313,7 @@ fn run_case(seed: &Seed, text: &str) -> Result<Outcome, String> {
             let rg = scene.random_goals.map_or((0, 0), |r| (r.count, r.seed));
             let mut s = solver.clone();
             (0..rg.0.min(2) as u64)
-                .filter_map(|i| draw_goal(&mut s, rg.1, i, 2000).ok())
+                .filter_map(|i| draw_goal(&mut s, rg.1, i, 2000).ok().map(|d| d.0))
                 .collect()
         } else {
             scene.goals.iter().take(2).copied().collect()

@@ -89,6 +89,9 @@ pub struct SceneRun {
     pub min_clearance: Option<f64>,
     /// Mean attempts per goal.
     pub mean_attempts: f64,
+    /// Configurations drawn for the scene's random goals, collision-free or
+    /// not (`null` for explicit goals).
+    pub draws: Option<usize>,
     /// Per-step contribution (when asked for).
     pub ablation: Option<Ablation>,
     /// Warnings (collision geometry fallbacks, fewer goals than asked).
@@ -198,6 +201,9 @@ pub struct GoalRecord {
     pub time_ms: f64,
     /// Seed of the goal's restarts.
     pub seed: u64,
+    /// Configurations drawn for a random goal until one was collision-free.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub draws: Option<usize>,
     /// The one-attempt ablation of the goal, when the batch runs it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ablation: Option<StepRecords>,
@@ -273,6 +279,7 @@ impl GoalRecord {
             attempts: solution.attempts,
             time_ms: solution.time.as_secs_f64() * 1e3,
             seed: solution.seed,
+            draws: None,
             ablation,
         }
     }
@@ -280,22 +287,22 @@ impl GoalRecord {
 
 /// Goal `index` of random goals drawn from `seed`: the tip pose of the first
 /// configuration within limits of random stream `index` that keeps the
-/// margin from every obstacle, or the number of draws where none of
-/// `max_draws` did.
+/// margin from every obstacle, with the configurations drawn for it; or the
+/// number of draws where none of `max_draws` did.
 pub fn draw_goal(
     solver: &mut Solver,
     seed: u64,
     index: u64,
     max_draws: usize,
-) -> Result<Goal, usize> {
+) -> Result<(Goal, usize), usize> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(index);
     let margin = solver.config().margin;
     let mut q = vec![0.0; solver.chain().dof()];
-    for _ in 0..max_draws {
+    for n in 1..=max_draws {
         solver.chain().random_config_into(&mut rng, &mut q);
         if solver.clearance(&q).is_none_or(|c| c.distance >= margin) {
-            return Ok(Goal::reached_in_full(solver.chain(), &q));
+            return Ok((Goal::reached_in_full(solver.chain(), &q), n));
         }
     }
     Err(max_draws)
@@ -347,7 +354,7 @@ pub fn random_goals(solver: &Solver, count: usize, seed: u64, max_draws: usize) 
         return Vec::new();
     }
     (0..count as u64)
-        .filter_map(|i| draw_goal(&mut s, seed, i, max_draws).ok())
+        .filter_map(|i| draw_goal(&mut s, seed, i, max_draws).ok().map(|d| d.0))
         .collect()
 }
 
@@ -400,7 +407,7 @@ impl Iterator for GoalDraws {
             let i = self.next;
             self.next += 1;
             match draw_goal(&mut self.solver, self.seed, i as u64, MAX_GOAL_DRAWS) {
-                Ok(g) => return Some((i, g)),
+                Ok((g, _)) => return Some((i, g)),
                 Err(_) => self.undrawn += 1,
             }
         }
@@ -574,6 +581,7 @@ struct Tally {
     max_position_error: f64,
     max_orientation_error: f64,
     min_clearance: Option<f64>,
+    draws: Option<usize>,
 }
 
 impl Tally {
@@ -590,6 +598,9 @@ impl Tally {
             time_ms: r.time_ms,
         });
         self.attempts += r.attempts;
+        if let Some(n) = r.draws {
+            self.draws = Some(self.draws.unwrap_or(0) + n);
+        }
         *self.statuses.entry(r.status.clone()).or_insert(0) += 1;
         if r.status == "solved" {
             // A solved answer's errors are finite.
@@ -648,6 +659,7 @@ impl SceneState {
             return Some(SceneRun {
                 scene: h.scene.clone(),
                 robot: h.robot.clone(),
+                draws: h.no_free_configuration,
                 warnings,
                 ..SceneRun::default()
             });
@@ -665,6 +677,7 @@ impl SceneState {
             max_orientation_error: self.main.max_orientation_error,
             min_clearance: self.main.min_clearance,
             mean_attempts: self.main.attempts as f64 / made.max(1) as f64,
+            draws: self.main.draws,
             ablation: self.ablation.then(|| Ablation {
                 edm_only: self.edm_only.summary(),
                 edm_polish: self.edm_polish.summary(),
@@ -715,11 +728,14 @@ impl Merge {
                 }
             }
             Record::Undrawn {
-                scene_index, goal, ..
+                scene_index,
+                goal,
+                draws,
             } => {
                 let s = self.scenes.entry(*scene_index).or_default();
                 if s.mark(*goal) {
                     s.undrawn += 1;
+                    s.main.draws = Some(s.main.draws.unwrap_or(0) + draws);
                 }
             }
             Record::Error(e) => {
@@ -888,18 +904,24 @@ pub fn run_batch(
         progress(k, done);
         for chunk in todo.chunks(CHUNK) {
             // Draw (random goals) in parallel: each goal from its own stream.
-            let drawn: Vec<(usize, Result<Goal, usize>)> = match random {
+            let drawn: Vec<(usize, Result<(Goal, Option<usize>), usize>)> = match random {
                 Some(rg) => par_map(
                     pool.as_ref(),
                     chunk,
                     || solver.clone(),
-                    |s, &i| (i, draw_goal(s, rg.seed, i as u64, MAX_GOAL_DRAWS)),
+                    |s, &i| {
+                        let d = draw_goal(s, rg.seed, i as u64, MAX_GOAL_DRAWS);
+                        (i, d.map(|(g, n)| (g, Some(n))))
+                    },
                 ),
-                None => chunk.iter().map(|&i| (i, Ok(scene.goals[i]))).collect(),
+                None => chunk
+                    .iter()
+                    .map(|&i| (i, Ok((scene.goals[i], None))))
+                    .collect(),
             };
             let goals: Vec<(usize, Goal)> = drawn
                 .iter()
-                .filter_map(|(i, g)| g.as_ref().ok().map(|g| (*i, *g)))
+                .filter_map(|(i, g)| g.as_ref().ok().map(|(g, _)| (*i, *g)))
                 .collect();
             let answers = solve_indexed(pool.as_ref(), &solver, &goals);
             let ablation = steps.as_ref().map(|(edm, polish)| {
@@ -911,20 +933,21 @@ pub fn run_batch(
             let mut answered = 0;
             for (i, g) in &drawn {
                 match g {
-                    Ok(goal) => {
+                    Ok((goal, draws)) => {
                         let j = answered;
                         answered += 1;
                         let steps = ablation.as_ref().map(|(e, p)| StepRecords {
                             edm_only: StepRecord::of(&e[j]),
                             edm_polish: StepRecord::of(&p[j]),
                         });
-                        let r = GoalRecord::new(
+                        let mut r = GoalRecord::new(
                             (k, &scene.name),
                             (*i, goal),
                             &solver,
                             &answers[j],
                             steps,
                         );
+                        r.draws = *draws;
                         give(Record::Goal(Box::new(r)), merge)?;
                     }
                     Err(draws) => give(
