@@ -73,6 +73,8 @@ pub mod riemannian;
 pub mod solver;
 
 pub mod eval;
+pub mod render;
+pub mod report;
 pub mod scene;
 
 pub use collision::{Body, Clearance};

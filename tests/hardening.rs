@@ -455,5 +455,8 @@ fn a_scene_without_goals_is_bad_input_for_solve() {
     let out = edmik(&["solve", path.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(stderr.contains("no-goals.toml") && stderr.contains("neither goals"), "{stderr}");
+    assert!(
+        stderr.contains("no-goals.toml") && stderr.contains("neither goals"),
+        "{stderr}"
+    );
 }

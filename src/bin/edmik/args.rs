@@ -28,6 +28,10 @@ pub(crate) enum Command {
     Solve(SolveArgs),
     /// Run the random goals of scene files and print success and timing per scene.
     Batch(BatchArgs),
+    /// Draw a scene's answer to a goal as an SVG: four views of the robot and its obstacles.
+    Render(crate::pictures::RenderArgs),
+    /// Write an HTML page of a batch's results (`edmik batch --json`), with plots.
+    Report(crate::pictures::ReportArgs),
 }
 
 #[derive(clap::Args)]

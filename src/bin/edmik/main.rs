@@ -1,4 +1,5 @@
-//! The `edmik` command line: `table`, `solve`, `batch` (each with `--json`).
+//! The `edmik` command line: `table`, `solve`, `batch` (each with `--json`),
+//! and the pictures: `render`, `report`.
 
 /// `println!` through [`print::line`]: a closed pipe ends the program
 /// quietly instead of panicking.
@@ -10,6 +11,7 @@ macro_rules! outln {
 
 mod args;
 mod commands;
+mod pictures;
 mod print;
 
 use std::process::ExitCode;
@@ -24,6 +26,8 @@ fn main() -> ExitCode {
         Command::Table(a) => commands::table(a),
         Command::Solve(a) => commands::solve(a),
         Command::Batch(a) => commands::batch(a),
+        Command::Render(a) => pictures::render(a),
+        Command::Report(a) => pictures::report(a),
     };
     match result {
         Ok(code) => code,
