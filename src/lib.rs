@@ -46,8 +46,10 @@
 //! The data flows one way: [`robot`], [`goal`], [`obstacle`] and [`error`]
 //! are the vocabulary; the pipeline stands on them (`graph` → `riemannian` →
 //! `recover` → `polish` → `collision`, with `goal_path`), driven by
-//! [`solver`]; [`scene`] files and [`eval`] (the batch and table runs behind
-//! the command line) are an outer ring that uses the library as a user does.
+//! [`solver`]; [`scene`] files, [`eval`] (the batch and table runs behind
+//! the command line), and the pictures ([`render`]: SVG views of an answer;
+//! [`report`]: the HTML page of a batch) are an outer ring that uses the
+//! library as a user does.
 //! `docs/method.md` explains the method and each design choice.
 
 #![warn(missing_docs)]

@@ -610,3 +610,44 @@ fn an_empty_picture_is_well_formed() {
     parse(&p.svg);
     assert!(p.closest.is_none() && p.clearances.iter().all(Option::is_none));
 }
+
+#[test]
+#[ignore = "needs ../shared"]
+fn render_picks_a_reference_scene_by_name_or_takes_the_first() {
+    let shared = common::shared();
+    let file = shared.join("scenes-reference/graphik-envs-v1.json");
+    let robots = shared.join("robots");
+    let dir = scratch("render-reference");
+    let out = dir.join("r.svg");
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "render",
+            file.to_str().unwrap(),
+            "--robots",
+            robots.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        edmik(&args)
+    };
+    let (code, stdout, err) = run(&["--only", "panda/icosahedron"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("panda/icosahedron, goal 0"), "{stdout}");
+    let svg = std::fs::read_to_string(&out).unwrap();
+    parse(&svg);
+    assert!(svg.contains("panda/icosahedron, goal 0 of "));
+    // Without --only: the file's first scene.
+    let (code, stdout, err) = run(&[]);
+    assert_eq!(code, 0, "{err}");
+    let first = edmik::scene::load_any(&file, Some(&robots)).unwrap()[0]
+        .name
+        .clone();
+    assert!(stdout.contains(&format!("{first}, goal 0")), "{stdout}");
+    let (code, _, err) = run(&["--only", "panda/nowhere"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("panda/nowhere") && err.contains("panda/icosahedron"),
+        "{err}"
+    );
+}
