@@ -310,7 +310,7 @@ pub fn html(batch: &Batch, examples: &Examples) -> Result<String> {
         h.push_str("</ul>\n");
     }
     if !examples.is_empty() {
-        h.push_str("<h2 id=\"examples\">Hardest goals</h2>\n");
+        h.push_str("<h2 id=\"examples\">Hardest goals</h2>\n<p>The pictures given with <code>--examples</code>, as <code>edmik render --hardest</code> draws them: each scene's hardest goal (the first not solved, else the one that took the most attempts).</p>\n");
         for s in &batch.scenes {
             if let Some(svg) = examples.found.get(&s.scene) {
                 h.push_str(&format!(
@@ -341,6 +341,16 @@ code { background: #f4f4f4; padding: 0 3px; }
 </style>
 ";
 
+/// A clearance for the table: four decimals, or three digits in scientific
+/// notation below a millimetre.
+fn metres(x: f64) -> String {
+    if x.abs() >= 1e-3 || x == 0.0 {
+        format!("{x:.4}")
+    } else {
+        format!("{x:.2e}")
+    }
+}
+
 fn pct(x: f64) -> String {
     format!("{:.1}", 100.0 * x)
 }
@@ -367,7 +377,7 @@ fn summary_table(h: &mut String, batch: &Batch, examples: &Examples) {
             s.median_ms,
             s.p95_ms,
             s.mean_attempts,
-            s.min_clearance.map_or("–".to_string(), |c| format!("{c:.4}")),
+            s.min_clearance.map_or("–".to_string(), metres),
         ));
         if ablation {
             let (e, p) = s.ablation.map_or(("–".into(), "–".into()), |a| {
