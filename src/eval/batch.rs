@@ -904,7 +904,7 @@ pub fn run_batch(
         progress(k, done);
         for chunk in todo.chunks(CHUNK) {
             // Draw (random goals) in parallel: each goal from its own stream.
-            let drawn: Vec<(usize, Result<(Goal, Option<usize>), usize>)> = match random {
+            let drawn: Vec<(usize, Drawn)> = match random {
                 Some(rg) => par_map(
                     pool.as_ref(),
                     chunk,
@@ -966,6 +966,10 @@ pub fn run_batch(
     }
     Ok(())
 }
+
+/// A goal of a chunk: the goal and, for a random one, its draws; or the
+/// draws of a random goal that could not be drawn.
+type Drawn = Result<(Goal, Option<usize>), usize>;
 
 /// A scene's solver, and with `ablation` its one-attempt solvers without and
 /// with polish.

@@ -34,6 +34,10 @@ pub(crate) enum Command {
     /// Combine shards' records (`edmik batch --jsonl FILE --shard K/N`) into
     /// the summary one unsharded batch prints.
     Merge(MergeArgs),
+    /// Draw a scene's answer to a goal as an SVG: four views of the robot and its obstacles.
+    Render(crate::pictures::RenderArgs),
+    /// Write an HTML page of a batch's results (`edmik batch --json`), with plots.
+    Report(crate::pictures::ReportArgs),
 }
 
 #[derive(clap::Args)]

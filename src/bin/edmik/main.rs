@@ -1,4 +1,5 @@
-//! The `edmik` command line: `table`, `solve`, `batch` (each with `--json`).
+//! The `edmik` command line: `table`, `solve`, `batch` (each with `--json`),
+//! and the pictures: `render`, `report`.
 
 /// `println!` through [`print::line`]: a closed pipe ends the program
 /// quietly instead of panicking.
@@ -10,6 +11,7 @@ macro_rules! outln {
 
 mod args;
 mod commands;
+mod pictures;
 mod print;
 
 use std::process::ExitCode;
@@ -26,6 +28,8 @@ fn main() -> ExitCode {
         Command::Batch(a) => commands::batch(a),
         Command::Merge(a) => commands::merge(a),
         Command::Scenes(args::ScenesCommand::Generate(a)) => commands::generate(a),
+        Command::Render(a) => pictures::render(a),
+        Command::Report(a) => pictures::report(a),
     };
     match result {
         Ok(code) => code,
