@@ -102,6 +102,10 @@ pub struct Batch {
     pub scenes: Vec<SceneSummary>,
     /// The scenes that could not run.
     pub errors: Vec<SceneFailure>,
+    /// Per scene (in `scenes` order), every goal's solve time in ms, sorted,
+    /// where the batch came as per-goal records (`edmik batch --jsonl`);
+    /// empty for a summary.
+    pub times: Vec<Vec<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -112,12 +116,63 @@ struct BatchJson {
 }
 
 impl Batch {
-    /// Reads a file of `edmik batch --json` output. An error naming the file
-    /// where it cannot be read, is not a batch report, or holds no scene.
+    /// Reads a file of `edmik batch --json` output, or of `edmik batch
+    /// --jsonl` records (one shard's, or a whole batch's): then the summary
+    /// is the records' [`Merge`](crate::eval::Merge) and every goal's time
+    /// is kept for the distribution. An error naming the file where it
+    /// cannot be read, is neither, or holds no scene.
     pub fn read(path: impl AsRef<Path>) -> Result<Batch> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        Batch::parse(&text, &path.display().to_string())
+        let source = path.display().to_string();
+        let first = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("");
+        let records = serde_json::from_str::<serde_json::Value>(first)
+            .is_ok_and(|v| v.get("record").is_some());
+        if records {
+            Batch::from_records(&text, &source)
+        } else {
+            Batch::parse(&text, &source)
+        }
+    }
+
+    /// Batch results from `edmik batch --jsonl` records.
+    pub fn from_records(text: &str, source: &str) -> Result<Batch> {
+        use crate::eval::{Merge, Record};
+        let bad = |message: String| Error::Invalid(format!("{source}: {message}"));
+        let mut merge = Merge::default();
+        let mut times: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
+        for (n, line) in text
+            .lines()
+            .enumerate()
+            .filter(|(_, l)| !l.trim().is_empty())
+        {
+            let r: Record = serde_json::from_str(line)
+                .map_err(|e| bad(format!("line {}: not a batch record: {e}", n + 1)))?;
+            let fresh = match &r {
+                Record::Goal(g) => !merge.has_goal(g.scene_index, g.goal),
+                _ => false,
+            };
+            merge
+                .absorb(&r)
+                .map_err(|e| bad(format!("line {}: {e}", n + 1)))?;
+            if let (Record::Goal(g), true) = (&r, fresh) {
+                times.entry(g.scene_index).or_default().push(g.time_ms);
+            }
+        }
+        let summary = serde_json::to_string(&merge.report())
+            .map_err(|e| bad(format!("cannot summarise the records: {e}")))?;
+        let mut batch = Batch::parse(&summary, source)?;
+        // Scenes with a header, in batch order: as the summary lists them.
+        batch.times = merge
+            .scene_indices()
+            .into_iter()
+            .map(|k| {
+                let mut t = times.remove(&k).unwrap_or_default();
+                t.sort_by(f64::total_cmp);
+                t
+            })
+            .collect();
+        Ok(batch)
     }
 
     /// Parses batch results; `source` names them in errors and on the page.
@@ -143,6 +198,7 @@ impl Batch {
             source: source.to_string(),
             scenes: json.scenes,
             errors: json.errors,
+            times: Vec::new(),
         })
     }
 }
@@ -212,6 +268,10 @@ impl Examples {
 /// The figures of a report, by their element ids, in page order.
 pub const FIGURES: [&str; 4] = ["fig-rates", "fig-times", "fig-attempts", "fig-clearance"];
 
+/// The id of the figure a report of per-goal records adds: the cumulative
+/// distribution of each scene's solve times.
+pub const CDF_FIGURE: &str = "fig-times-cdf";
+
 /// The element id of a scene's row in the summary table.
 pub fn row_id(scene: &str) -> String {
     format!("scene-{}", example_name(scene).trim_end_matches(".svg"))
@@ -251,7 +311,7 @@ pub fn html(batch: &Batch, examples: &Examples) -> Result<String> {
         ),
         (
             "Solve time",
-            "Per scene, on a log axis: the mean, the median and the 95th percentile of the time per goal (the batch holds only these; a distribution of solve times needs per-goal records).",
+            "Per scene, on a log axis: the mean, the median and the 95th percentile of the time per goal (a report of per-goal records, `edmik batch --jsonl`, adds their whole distribution).",
             times_plot(batch, &names)?,
         ),
         (
@@ -297,6 +357,12 @@ pub fn html(batch: &Batch, examples: &Examples) -> Result<String> {
             escape(title),
             escape(caption)
         ));
+        if *id == "fig-times" && !batch.times.is_empty() {
+            h.push_str(&format!(
+                "<figure id=\"{CDF_FIGURE}\">\n<h2>Distribution of solve times</h2>\n{}\n<figcaption>Per scene, from its per-goal records: the share of goals solved within a time (a cumulative distribution, log time axis).</figcaption>\n</figure>\n",
+                cdf_plot(batch, &names)?
+            ));
+        }
     }
     if !batch.errors.is_empty() {
         h.push_str("<h2 id=\"errors\">Scenes that could not run</h2>\n<ul>\n");
@@ -590,6 +656,78 @@ fn rates_plot(batch: &Batch, names: &[String]) -> Result<String> {
         }
         no_goals(&mut chart, batch, 0.0)?;
         legend(root, &legend_items)
+    })
+}
+
+/// One line a scene: the share of its goals done within each time, on a log
+/// time axis.
+fn cdf_plot(batch: &Batch, names: &[String]) -> Result<String> {
+    let all = batch
+        .times
+        .iter()
+        .flatten()
+        .filter(|x| x.is_finite() && **x > 0.0);
+    let (lo, hi) = all.fold((f64::INFINITY, 0f64), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+    let (lo, hi) = if lo.is_finite() {
+        (
+            10f64.powf(lo.log10().floor()),
+            10f64.powf((hi.log10() + 1e-9).ceil()),
+        )
+    } else {
+        (1e-3, 1.0)
+    };
+    let hi = if hi <= lo { lo * 10.0 } else { hi };
+    const PALETTE: [RGBColor; 8] = [
+        RGBColor(0x4c, 0x78, 0xa8),
+        RGBColor(0xf5, 0x8b, 0x1f),
+        RGBColor(0x2a, 0x9d, 0x5c),
+        RGBColor(0xd6, 0x27, 0x28),
+        RGBColor(0x94, 0x67, 0xbd),
+        RGBColor(0x8c, 0x56, 0x4b),
+        RGBColor(0xe3, 0x77, 0xc2),
+        RGBColor(0x7f, 0x7f, 0x7f),
+    ];
+    svg_plot((PLOT_W, 420), |root| {
+        let mut chart = ChartBuilder::on(root)
+            .margin(12)
+            .margin_right(LEGEND_ROOM)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d((lo..hi).log_scale(), 0.0..1.0)
+            .map_err(plot_error)?;
+        chart
+            .configure_mesh()
+            .x_label_formatter(&|x| trim_number(*x))
+            .x_desc("time per goal, ms (log scale)")
+            .y_desc("share of goals")
+            .label_style((FONT, 12))
+            .draw()
+            .map_err(plot_error)?;
+        for (k, t) in batch.times.iter().enumerate() {
+            let n = t.len().max(1) as f64;
+            let colour = PALETTE[k % PALETTE.len()];
+            chart
+                .draw_series(LineSeries::new(
+                    t.iter()
+                        .enumerate()
+                        .map(|(i, &x)| (x.clamp(lo, hi), (i + 1) as f64 / n)),
+                    colour.stroke_width(2),
+                ))
+                .map_err(plot_error)?
+                .label(names.get(k).cloned().unwrap_or_default())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .label_font((FONT, 12))
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(plot_error)?;
+        Ok(())
     })
 }
 

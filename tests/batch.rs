@@ -330,3 +330,53 @@ fn generated_scenes_are_reproducible_and_each_has_free_space() {
             .all(|s| s["goals"] == 3)
     );
 }
+
+#[test]
+fn a_report_of_records_plots_each_scenes_time_distribution() {
+    let scenes: Vec<String> = ["ur10-octahedron.toml", "panda-table.toml"]
+        .map(|s| root().join("scenes").join(s).display().to_string())
+        .to_vec();
+    let records = scratch("report.jsonl");
+    let (code, _, err) = batch(
+        &scenes,
+        &["--no-ablation", "--jsonl", records.to_str().unwrap()],
+    );
+    assert_eq!(code, Some(0), "{err}");
+    let page = scratch("report.html");
+    let (code, _, err) = edmik(&[
+        "report",
+        records.to_str().unwrap(),
+        "-o",
+        page.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(html.contains(edmik::report::CDF_FIGURE));
+    for f in edmik::report::FIGURES {
+        assert!(html.contains(f), "{f}");
+    }
+    // The records' summary: both scenes, with their goal counts.
+    let batch = edmik::report::Batch::read(&records).unwrap();
+    let counts: Vec<(String, usize)> = batch
+        .scenes
+        .iter()
+        .map(|s| (s.scene.clone(), s.goals))
+        .collect();
+    assert_eq!(
+        counts,
+        [
+            ("ur10-octahedron".to_string(), 100),
+            ("panda-table".to_string(), 4)
+        ]
+    );
+    assert_eq!(
+        batch.times.iter().map(Vec::len).collect::<Vec<_>>(),
+        [100, 4]
+    );
+    assert!(
+        batch
+            .times
+            .iter()
+            .all(|t| t.windows(2).all(|w| w[0] <= w[1]))
+    );
+}

@@ -761,6 +761,16 @@ impl Merge {
             .is_some_and(|s| s.header.is_some())
     }
 
+    /// The scenes with a header, in batch order (the order of
+    /// [`Merge::report`]'s scenes).
+    pub fn scene_indices(&self) -> Vec<usize> {
+        self.scenes
+            .iter()
+            .filter(|(_, s)| s.header.is_some())
+            .map(|(k, _)| *k)
+            .collect()
+    }
+
     /// The shard that wrote the records' headers, if any header says.
     pub fn shard(&self) -> Option<&str> {
         self.scenes
