@@ -659,24 +659,24 @@ fn rates_plot(batch: &Batch, names: &[String]) -> Result<String> {
     })
 }
 
+/// The whole decades that hold the positive finite `values` (at least one
+/// decade; 1e-3 … 1 where there are none), for a log axis.
+fn decades(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values
+        .filter(|x| x.is_finite() && *x > 0.0)
+        .fold((f64::INFINITY, 0f64), |(lo, hi), x| (lo.min(x), hi.max(x)));
+    if !lo.is_finite() {
+        return (1e-3, 1.0);
+    }
+    let lo = 10f64.powf(lo.log10().floor());
+    let hi = 10f64.powf((hi.log10() + 1e-9).ceil());
+    (lo, if hi <= lo { lo * 10.0 } else { hi })
+}
+
 /// One line a scene: the share of its goals done within each time, on a log
 /// time axis.
 fn cdf_plot(batch: &Batch, names: &[String]) -> Result<String> {
-    let all = batch
-        .times
-        .iter()
-        .flatten()
-        .filter(|x| x.is_finite() && **x > 0.0);
-    let (lo, hi) = all.fold((f64::INFINITY, 0f64), |(lo, hi), &x| (lo.min(x), hi.max(x)));
-    let (lo, hi) = if lo.is_finite() {
-        (
-            10f64.powf(lo.log10().floor()),
-            10f64.powf((hi.log10() + 1e-9).ceil()),
-        )
-    } else {
-        (1e-3, 1.0)
-    };
-    let hi = if hi <= lo { lo * 10.0 } else { hi };
+    let (lo, hi) = decades(batch.times.iter().flatten().copied());
     const PALETTE: [RGBColor; 8] = [
         RGBColor(0x4c, 0x78, 0xa8),
         RGBColor(0xf5, 0x8b, 0x1f),
@@ -734,19 +734,7 @@ fn cdf_plot(batch: &Batch, names: &[String]) -> Result<String> {
 fn times_plot(batch: &Batch, names: &[String]) -> Result<String> {
     let n = names.len();
     let ran = || batch.scenes.iter().enumerate().filter(|(_, s)| s.goals > 0);
-    let values = ran()
-        .flat_map(|(_, s)| [s.mean_ms, s.median_ms, s.p95_ms])
-        .filter(|x| x.is_finite() && *x > 0.0);
-    let (lo, hi) = values.fold((f64::INFINITY, 0f64), |(lo, hi), x| (lo.min(x), hi.max(x)));
-    let (lo, hi) = if lo.is_finite() {
-        (
-            10f64.powf(lo.log10().floor()),
-            10f64.powf((hi.log10() + 1e-9).ceil()),
-        )
-    } else {
-        (1e-3, 1.0)
-    };
-    let hi = if hi <= lo { lo * 10.0 } else { hi };
+    let (lo, hi) = decades(ran().flat_map(|(_, s)| [s.mean_ms, s.median_ms, s.p95_ms]));
     let at = |x: f64| x.clamp(lo, hi);
     svg_plot((PLOT_W, plot_height(n, 24)), |root| {
         let mut chart = ChartBuilder::on(root)
