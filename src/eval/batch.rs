@@ -36,7 +36,7 @@ pub const MAX_GOAL_DRAWS: usize = 2_000_000;
 const PROBE_BLOCKS: usize = 64;
 
 /// Goals drawn and solved at once: the memory a run holds for them.
-const CHUNK: usize = 1024;
+const CHUNK: usize = 256;
 
 /// Success and time of one pipeline configuration on a scene's goals.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
