@@ -347,10 +347,9 @@ fn sym(w: f64) -> Option<(f64, f64)> {
 // The values are copied as SOURCES.md prints them (rounded), some of which
 // clippy takes for π/3, π/4, π/6.
 #[allow(clippy::approx_constant)]
-fn sources_table() -> Vec<Row> {
-    let tau = 2.0 * PI;
-    let ur = vec![sym(tau), sym(tau), sym(PI), sym(tau), sym(tau), sym(tau)];
-    let panda = vec![
+/// The Panda's joint limits, as Franka publishes them.
+fn panda_limits() -> Vec<Option<(f64, f64)>> {
+    vec![
         sym(2.8973),
         sym(1.7628),
         sym(2.8973),
@@ -358,7 +357,13 @@ fn sources_table() -> Vec<Row> {
         sym(2.8973),
         Some((-0.0175, 3.7525)),
         sym(2.8973),
-    ];
+    ]
+}
+
+fn sources_table() -> Vec<Row> {
+    let tau = 2.0 * PI;
+    let ur = vec![sym(tau), sym(tau), sym(PI), sym(tau), sym(tau), sym(tau)];
+    let panda = panda_limits();
     let kr16 = vec![
         sym(3.2289),
         Some((-2.7053, 0.6109)),
@@ -488,15 +493,7 @@ fn every_shared_urdf_loads_as_its_table_says() {
 /// give (the iiwa 14's in degrees).
 fn project_table() -> Vec<Row> {
     let tau = 2.0 * PI;
-    let panda = vec![
-        sym(2.8973),
-        sym(1.7628),
-        sym(2.8973),
-        Some((-3.0718, -0.0698)),
-        sym(2.8973),
-        Some((-0.0175, 3.7525)),
-        sym(2.8973),
-    ];
+    let panda = panda_limits();
     let iiwa = [170.0, 120.0, 170.0, 120.0, 170.0, 120.0, 175.0f64];
     vec![
         (
