@@ -344,9 +344,6 @@ fn sym(w: f64) -> Option<(f64, f64)> {
     Some((-w, w))
 }
 
-// The values are copied as SOURCES.md prints them (rounded), some of which
-// clippy takes for π/3, π/4, π/6.
-#[allow(clippy::approx_constant)]
 /// The Panda's joint limits, as Franka publishes them.
 fn panda_limits() -> Vec<Option<(f64, f64)>> {
     vec![
@@ -360,6 +357,9 @@ fn panda_limits() -> Vec<Option<(f64, f64)>> {
     ]
 }
 
+// The values are copied as SOURCES.md prints them (rounded), some of which
+// clippy takes for π/3, π/4, π/6.
+#[allow(clippy::approx_constant)]
 fn sources_table() -> Vec<Row> {
     let tau = 2.0 * PI;
     let ur = vec![sym(tau), sym(tau), sym(PI), sym(tau), sym(tau), sym(tau)];
