@@ -85,7 +85,10 @@ pub use goal::{Goal, GoalKind};
 pub use obstacle::Obstacle;
 pub use robot::{Chain, ChainKind, Collider, Joint, Limits, Link, Shape};
 pub use scene::Scene;
-pub use solver::{Config, Continuation, Failures, Options, Solution, Solver, Status, Tuning};
+pub use solver::{
+    Config, Continuation, Failures, Options, OrientationTolerance, PositionTolerance, Prefer,
+    Solution, Solver, Status, Tolerance, Tuning, Validity,
+};
 
 pub use nalgebra;
 pub use rand;

@@ -8,7 +8,9 @@ use std::path::PathBuf;
 use std::process::{Command, Stdio};
 
 use edmik::nalgebra::{Point3, UnitQuaternion, Vector3};
-use edmik::{Chain, Config, Goal, Obstacle, Options, Scene, Solver, Status};
+use edmik::{
+    Chain, Config, Goal, Obstacle, Options, PositionTolerance, Scene, Solver, Status, Tolerance,
+};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -259,7 +261,7 @@ fn a_wrong_length_start_is_an_error_not_a_panic() {
 }
 
 #[test]
-fn zero_attempts_and_negative_tolerances_are_errors() {
+fn zero_attempts_bad_tolerances_and_wrong_lengths_are_errors() {
     let mut solver = Solver::new(Chain::planar(3), Config::default()).unwrap();
     let before = solver.options().clone();
     for bad in [
@@ -268,11 +270,38 @@ fn zero_attempts_and_negative_tolerances_are_errors() {
             ..Options::default()
         },
         Options {
-            position_tolerance: -1.0,
+            tolerance: Tolerance::new(-1.0, 0.1),
             ..Options::default()
         },
         Options {
-            orientation_tolerance: f64::NAN,
+            tolerance: Tolerance::new(0.1, f64::NAN),
+            ..Options::default()
+        },
+        Options {
+            tolerance: Tolerance {
+                position: PositionTolerance::Box([0.1, 0.0, 0.1]),
+                ..Tolerance::default()
+            },
+            ..Options::default()
+        },
+        Options {
+            consistency: Some(vec![]),
+            ..Options::default()
+        },
+        Options {
+            consistency: Some(vec![0.1, 0.2]),
+            ..Options::default()
+        },
+        Options {
+            reference: Some(vec![0.0; 4]),
+            ..Options::default()
+        },
+        Options {
+            joint_weights: Some(vec![1.0, -1.0, 1.0]),
+            ..Options::default()
+        },
+        Options {
+            clearance_slack: f64::INFINITY,
             ..Options::default()
         },
     ] {

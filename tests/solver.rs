@@ -60,10 +60,15 @@ fn run(chain: &Chain, (config, options): (Config, Options), trials: usize, seed:
                         chain.name
                     );
                 }
-                assert!(sol.position_error < 0.01 && sol.orientation_error < 0.01);
+                let tol = solver.options().tolerance;
+                let (p, o) = tol.meets(&goal, &chain.fk(&sol.q));
+                assert!(p && o, "solved outside the tolerance: {sol:?}");
                 solved += 1;
             }
-            Status::NotConverged | Status::NoCollisionFreeSolution => {
+            Status::NotConverged
+            | Status::NoCollisionFreeSolution
+            | Status::Approximate
+            | Status::Rejected => {
                 assert!(
                     !sol.failures.none(),
                     "{}: not converged but no failure",
@@ -416,8 +421,10 @@ fn solutions_serialize_to_the_cli_json_fields() {
     // Every status serializes as its name, and the names are distinct.
     let statuses = [
         Status::Solved,
+        Status::Approximate,
         Status::Unreachable { excess: 1.0 },
         Status::NoCollisionFreeSolution,
+        Status::Rejected,
         Status::NotConverged,
     ];
     let names: Vec<serde_json::Value> = statuses
@@ -431,18 +438,20 @@ fn solutions_serialize_to_the_cli_json_fields() {
         names,
         [
             "solved",
+            "approximate",
             "unreachable",
             "no_collision_free_solution",
+            "rejected",
             "not_converged"
         ]
     );
 }
 
 #[test]
-fn a_goal_just_beyond_the_limits_stops_after_a_few_alike_attempts() {
+fn a_goal_just_beyond_the_limits_is_approximate_never_solved() {
     // Planar-3 with every joint limited to ±1: a goal from the second joint
-    // 0.003 rad beyond its limit is within the 1 cm tolerance of what the
-    // chain can reach, but no attempt reaches it exactly.
+    // 0.003 rad beyond its limit is within 1 cm of what the chain can reach,
+    // but no attempt reaches it exactly.
     let mut chain = Chain::planar(3);
     chain.set_symmetric_limits(&[1.0, 1.0, 1.0]);
     let goal = Goal::Pose(chain.fk(&[0.2, 1.003, 0.3]));
@@ -451,17 +460,29 @@ fn a_goal_just_beyond_the_limits_stops_after_a_few_alike_attempts() {
         config.tuning.imprecise_attempts = imprecise_attempts;
         common::solver(chain.clone(), config, common::attempts(20)).solve(&goal)
     };
-    let quick = solve(3);
-    assert_eq!(quick.status, Status::Solved);
-    verify(&chain, &goal, &quick.q).unwrap();
-    assert!(quick.position_error + quick.orientation_error > 1e-6);
-    // Three alike imprecise attempts, and perhaps a few that failed between.
-    assert!((3..=6).contains(&quick.attempts), "{quick:?}");
-    let every = solve(0);
+    // By default every attempt runs, and the best is approximate.
+    let every = solve(Config::default().tuning.imprecise_attempts);
+    assert_eq!(every.status, Status::Approximate, "{every:?}");
     assert_eq!(every.attempts, 20);
+    let error = every.position_error.max(every.orientation_error);
+    assert!(error > 1e-6 && error <= 0.01, "{every:?}");
+    assert!(!every.failures.limits && every.failures.names().len() >= 1);
+    // With the stopping rule: three alike approximate attempts, and perhaps
+    // a few that failed between, and no better answer was missed.
+    let quick = solve(3);
+    assert_eq!(quick.status, Status::Approximate);
+    assert!((3..=6).contains(&quick.attempts), "{quick:?}");
     assert!(
         every.position_error + every.orientation_error
             >= 0.9 * (quick.position_error + quick.orientation_error),
-        "the other 17 attempts found a better answer: {every:?}"
+        "the other attempts found a better answer: {every:?}"
     );
+    // A tolerance of 1 cm takes it: solved, within that tolerance.
+    let mut solver = common::solver(chain.clone(), Config::default(), common::attempts(20));
+    let mut options = solver.options().clone();
+    options.tolerance = edmik::Tolerance::new(0.01, 0.01);
+    solver.set_options(options).unwrap();
+    let loose = solver.solve(&goal);
+    assert_eq!(loose.status, Status::Solved);
+    assert!(loose.position_error <= 0.01 && loose.orientation_error <= 0.01);
 }

@@ -4,7 +4,7 @@
 
 use nalgebra::Point3;
 
-use super::{Continuation, Failures, Setup, Solver, redundant};
+use super::{Continuation, Failures, GraphRef, Setup, Solver, redundant};
 use crate::collision::Clearance;
 use crate::goal::{Goal, GoalKind};
 use crate::goal_path::GoalPath;
@@ -15,6 +15,7 @@ use crate::riemannian::{self, Anchors, Cost, Report, TrustRegionSettings};
 use crate::robot::{Chain, ChainKind};
 
 /// What one attempt produced.
+#[derive(Clone, Copy)]
 pub(super) struct Attempt {
     pub(super) failures: Failures,
     pub(super) position_error: f64,
@@ -26,12 +27,13 @@ pub(super) struct Attempt {
 }
 
 impl Attempt {
-    /// Sort key: fewer pose failures, then no collision, then a converged
-    /// polish, then smaller error, then more clearance.
-    pub(super) fn key(&self) -> (usize, bool, bool, f64, f64) {
+    /// Sort key: fewer pose failures, then no collision, then not rejected,
+    /// then a converged polish, then smaller error, then more clearance.
+    pub(super) fn key(&self) -> (usize, bool, bool, bool, f64, f64) {
         (
             self.failures.pose(),
             self.failures.collision,
+            self.failures.rejected,
             self.polish.is_some_and(|p| !p.converged),
             self.position_error + self.orientation_error,
             -self.clearance.map_or(0.0, |c| c.distance),
@@ -53,7 +55,12 @@ impl Solver {
         path: bool,
     ) -> (Attempt, Report) {
         let chain = &setup.chain;
-        let graph = setup.graph(GoalKind::of(goal), obstacles);
+        let kind = GoalKind::of(goal);
+        let own = self.graph_for(setup, kind, obstacles);
+        let graph = match &own {
+            GraphRef::Shared => setup.graph(kind, obstacles),
+            GraphRef::Window(g) => g,
+        };
         let len = graph.len() * graph.dim;
         self.x.resize(len, 0.0);
         self.target.resize(len, 0.0);
@@ -118,8 +125,12 @@ impl Solver {
                 recover::align_anchors(graph, &mut self.x_aligned, &self.target);
             }
             self.q.clone_from(&self.q_start);
+            let limited = match &self.windowed {
+                Some(w) if self.window_on => w,
+                _ => chain,
+            };
             let residual = recover::recover(
-                chain,
+                limited,
                 graph,
                 goal,
                 &self.x_aligned,
@@ -128,7 +139,7 @@ impl Solver {
             );
             // The bounds hold up to the solver's tolerance; the answer must
             // hold exactly (forward kinematics then judges the clamped angles).
-            chain.clamp(&mut self.q);
+            self.clamp(chain);
             // A probe is a cheap polish (no QP, few steps); the last try is
             // the full one.
             if !finished && polish {
@@ -285,11 +296,7 @@ impl Solver {
                 }
             }
             // Limits first: they cost no parry query.
-            if exact
-                && setup
-                    .chain
-                    .within_limits(&self.q, self.setup.config.tuning.limit_tolerance)
-            {
+            if exact && self.within_limits(&setup.chain) {
                 let f = self.verify(setup, goal, a.report, a.residual, a.polish);
                 if f.failures.none() {
                     return f;
@@ -304,7 +311,7 @@ impl Solver {
     /// `polish_probe_steps` of them, without contact constraints (parry judges
     /// the answer; against probes with them: 10 % less work on the Panda and
     /// iiwa14 scenes, as many or fewer attempts).
-    fn probe(&mut self, setup: &Setup, goal: &Goal) -> PolishReport {
+    pub(super) fn probe(&mut self, setup: &Setup, goal: &Goal) -> PolishReport {
         let mut ps = self.setup.config.tuning.polish.clone();
         ps.qp = crate::polish::QpMode::Never;
         ps.max_steps = self.setup.config.tuning.polish_probe_steps;
@@ -322,19 +329,32 @@ impl Solver {
         if setup.collision.is_none() || redundant(&setup.chain, goal) {
             return self.polish_with(setup, goal, ps, true);
         }
-        let (chain, margin) = (&setup.chain, self.setup.config.margin);
+        let chain = &setup.chain;
+        let margin = self.setup.config.margin;
+        let aim = margin + self.options.clearance_slack;
         self.q_polish.clone_from(&self.q);
         let report = self.polish_with(setup, goal, ps.clone(), false);
         chain.body_frames(&self.q, &mut self.frames);
-        if setup.clear(&self.frames, margin) {
+        if setup.clear(&self.frames, aim) {
             return report;
         }
         chain.body_frames(&self.q_polish, &mut self.frames);
-        if !setup.clear(&self.frames, margin) {
+        if !setup.clear(&self.frames, aim) {
             return report;
         }
+        // Clear of the margin but within the slack: the contacts' polish
+        // may move it off; where that does worse, this one stays.
+        let first = (report.converged && setup.clear_at(chain, &self.q, margin))
+            .then(|| (self.q.clone(), report));
         self.q.clone_from(&self.q_polish);
-        self.polish_with(setup, goal, ps, true)
+        let second = self.polish_with(setup, goal, ps, true);
+        match first {
+            Some((q, report)) if !second.converged => {
+                self.q = q;
+                report
+            }
+            _ => second,
+        }
     }
 
     /// Polishes `self.q` with `ps` (its margin replaced by the solver's), the
@@ -348,14 +368,20 @@ impl Solver {
         mut ps: PolishSettings,
         contacts: bool,
     ) -> PolishReport {
-        ps.margin = self.setup.config.margin;
+        // Aim for the margin plus the slack; the checks use the margin.
+        ps.margin = self.setup.config.margin + self.options.clearance_slack;
+        ps.tolerance = ps.tolerance.min(self.options.tolerance.tightest());
         let contacts = setup
             .collision
             .as_ref()
             .filter(|_| contacts)
             .map(|c| c as &dyn ContactSource);
+        let chain = match &self.windowed {
+            Some(w) if self.window_on => w,
+            _ => &setup.chain,
+        };
         self.polisher
-            .polish(&setup.chain, goal, &mut self.q, contacts, &ps)
+            .polish(chain, goal, &mut self.q, contacts, &ps)
     }
 
     /// Checks `self.q` by forward kinematics, limits and parry.
@@ -369,20 +395,32 @@ impl Solver {
     ) -> Attempt {
         let chain = &setup.chain;
         chain.body_frames(&self.q, &mut self.frames);
-        let (pe, oe) = goal.errors(&chain.tip_pose(&self.frames));
+        let tip = chain.tip_pose(&self.frames);
+        let (pe, oe) = goal.errors(&tip);
+        // NaN meets no tolerance.
+        let (position, orientation) = self.options.tolerance.meets(goal, &tip);
+        let limits = !self.within_limits(chain);
         let clearance = setup
             .collision
             .as_ref()
             .and_then(|c| c.clearance(chain, &self.frames));
-        // NaN fails every check.
-        let above = |x: f64, tol: f64| x.is_nan() || x > tol;
-        let failures = Failures {
-            position: above(pe, self.options.position_tolerance),
-            orientation: above(oe, self.options.orientation_tolerance),
-            limits: !chain.within_limits(&self.q, self.setup.config.tuning.limit_tolerance),
-            collision: clearance
-                .is_some_and(|c| c.distance.is_nan() || c.distance < self.setup.config.margin),
+        let collision =
+            clearance.is_some_and(|c| c.distance.is_nan() || c.distance < self.setup.config.margin);
+        let mut failures = Failures {
+            position: !position,
+            orientation: !orientation,
+            limits,
+            collision,
+            rejected: false,
         };
+        // The planner's own check, on answers that pass every other.
+        if failures.none()
+            && let Some(valid) = &self.validity
+            && !valid(&self.q)
+        {
+            failures.rejected = true;
+            self.rejections += 1;
+        }
         Attempt {
             failures,
             position_error: pe,

@@ -21,6 +21,7 @@ pub use crate::riemannian::{Anchors, Preconditioner, TrustRegionSettings};
 
 use crate::collision::CollisionSettings;
 use crate::error::{Error, MAX_LENGTH, Result};
+use crate::goal::Goal;
 
 /// What a solver is built with: fixed for its life.
 #[derive(Clone, Debug, PartialEq)]
@@ -180,11 +181,17 @@ pub struct Tuning {
     pub continuation_tolerance: f64,
     /// Slack allowed on joint limits, radians. Default 1e-9.
     pub limit_tolerance: f64,
-    /// In free space with polish on, stop once this many attempts pass every
-    /// check but stay imprecise with alike pose errors (within 10 % of the
-    /// first of them); the best is the answer (0: try every attempt).
+    /// In free space with polish on, stop once this many attempts end
+    /// within limits but outside the tolerance with alike pose errors
+    /// (within 10 % of the first of them): a goal just beyond what the chain
+    /// reaches exactly. The best is the answer, reported
+    /// [`Approximate`](super::Status::Approximate) (0: try every attempt).
     /// Default 3.
     pub imprecise_attempts: usize,
+    /// With [`Prefer::Nearest`], the valid answers collected (from the first
+    /// start, then from the pool's entries nearest the reference) before the
+    /// nearest of them is returned. Default 3.
+    pub nearest_answers: usize,
     /// Most random draws spent filling the start pool. Default 20,000.
     pub start_pool_draws: usize,
 }
@@ -213,7 +220,8 @@ impl Default for Tuning {
             continuation_iterations: 25,
             continuation_tolerance: 1e-2,
             limit_tolerance: 1e-9,
-            imprecise_attempts: 3,
+            imprecise_attempts: 0,
+            nearest_answers: 3,
             start_pool_draws: 20_000,
         }
     }
@@ -269,11 +277,13 @@ impl Tuning {
         positive("tuning.continuation_step", self.continuation_step)?;
         positive("tuning.continuation_turn", self.continuation_turn)?;
         non_negative("tuning.continuation_tolerance", self.continuation_tolerance)?;
-        non_negative("tuning.limit_tolerance", self.limit_tolerance)
+        non_negative("tuning.limit_tolerance", self.limit_tolerance)?;
+        at_least_one("tuning.nearest_answers", self.nearest_answers)
     }
 }
 
-/// What a solve may change: attempts, budget, tolerances and seed.
+/// What a solve may change: attempts, budget, tolerance, what to prefer
+/// among answers, consistency limits and seed.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Options {
     /// Most attempts per goal: the first from the start configuration, the
@@ -286,11 +296,37 @@ pub struct Options {
     /// which keeps answers independent of the machine's speed). Default
     /// `None` (scene files and the CLI: 50 ms).
     pub time_budget: Option<Duration>,
-    /// Largest position error of a success, metres. Default 0.01 (the
-    /// paper's criterion; polish reaches 1e-6 where it converges).
-    pub position_tolerance: f64,
-    /// Largest orientation error of a success, radians. Default 0.01.
-    pub orientation_tolerance: f64,
+    /// How close an answer must come to the goal to be
+    /// [`Solved`](super::Status::Solved). Default 1e-6 m and 1e-6 rad, what
+    /// polish reaches.
+    pub tolerance: Tolerance,
+    /// Largest pose error (metres, and radians) of an answer reported
+    /// [`Approximate`](super::Status::Approximate): within limits and clear,
+    /// but outside the tolerance. Beyond it an answer is
+    /// [`NotConverged`](super::Status::NotConverged). Default 0.01 (the
+    /// paper's success criterion).
+    pub approximate_within: f64,
+    /// Which of the valid answers found to return. Default
+    /// [`Prefer::Fast`].
+    pub prefer: Prefer,
+    /// The configuration [`Prefer::Nearest`] measures joint travel from and
+    /// the consistency limits are centred on (`None`: the start of the
+    /// solve, i.e. the seed of [`Solver::solve_from`](super::Solver::solve_from)
+    /// or the previous answer of [`Solver::track`](super::Solver::track)).
+    pub reference: Option<Vec<f64>>,
+    /// Weight of each joint in the joint travel `√Σ wᵢ (qᵢ − rᵢ)²` that
+    /// [`Prefer::Nearest`] and [`Solver::solve_many`](super::Solver::solve_many)'s
+    /// separation measure (`None`: 1 for every joint).
+    pub joint_weights: Option<Vec<f64>>,
+    /// Consistency limits: every joint of an answer within ±δᵢ of the
+    /// reference, radians (one value: the same for every joint). Enforced
+    /// like joint limits — in the starts, the point model, recovery, polish
+    /// and the checks. `None`: only the joint limits. Default `None`.
+    pub consistency: Option<Vec<f64>>,
+    /// Clearance beyond the margin that polish aims for where it can, metres,
+    /// so that an answer does not touch an obstacle at rounding distance
+    /// (the checks still use the margin alone). Default 1e-4.
+    pub clearance_slack: f64,
     /// Seed of the random restarts. Default 0.
     pub seed: u64,
 }
@@ -300,19 +336,249 @@ impl Default for Options {
         Options {
             max_attempts: 50,
             time_budget: None,
-            position_tolerance: 0.01,
-            orientation_tolerance: 0.01,
+            tolerance: Tolerance::default(),
+            approximate_within: 0.01,
+            prefer: Prefer::Fast,
+            reference: None,
+            joint_weights: None,
+            consistency: None,
+            clearance_slack: 1e-4,
             seed: 0,
         }
     }
 }
 
 impl Options {
-    /// Checks every value; the error names the field.
+    /// Checks every value; the error names the field. Lengths of the
+    /// per-joint vectors are checked against the chain by
+    /// [`Solver::set_options`](super::Solver::set_options).
     pub fn validate(&self) -> Result<()> {
         at_least_one("options.max_attempts", self.max_attempts)?;
-        positive("options.position_tolerance", self.position_tolerance)?;
-        positive("options.orientation_tolerance", self.orientation_tolerance)
+        self.tolerance.validate()?;
+        positive("options.approximate_within", self.approximate_within)?;
+        non_negative("options.clearance_slack", self.clearance_slack)?;
+        if self.clearance_slack > MAX_LENGTH {
+            return Err(invalid(
+                "options.clearance_slack",
+                self.clearance_slack,
+                "at most 1e6 m",
+            ));
+        }
+        if let Some(r) = &self.reference {
+            for (i, &x) in r.iter().enumerate() {
+                finite(&format!("options.reference[{i}]"), x)?;
+            }
+        }
+        if let Some(w) = &self.joint_weights {
+            for (i, &x) in w.iter().enumerate() {
+                positive(&format!("options.joint_weights[{i}]"), x)?;
+            }
+        }
+        if let Some(c) = &self.consistency {
+            if c.is_empty() {
+                return Err(invalid(
+                    "options.consistency",
+                    "[]",
+                    "one value, or one per joint",
+                ));
+            }
+            for (i, &x) in c.iter().enumerate() {
+                positive(&format!("options.consistency[{i}]"), x)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// How close an answer must come to the goal: a ball or a box about the goal
+/// position, and a bound on the rotation or a free rotation about the tool's
+/// z axis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tolerance {
+    /// Position tolerance. Default a ball of 1e-6 m.
+    pub position: PositionTolerance,
+    /// Orientation tolerance. Default 1e-6 rad.
+    pub orientation: OrientationTolerance,
+}
+
+impl Default for Tolerance {
+    fn default() -> Self {
+        Tolerance {
+            position: PositionTolerance::Ball(1e-6),
+            orientation: OrientationTolerance::Angle(1e-6),
+        }
+    }
+}
+
+impl Tolerance {
+    /// A ball of `position` metres and a rotation of at most `orientation`
+    /// radians.
+    pub fn new(position: f64, orientation: f64) -> Tolerance {
+        Tolerance {
+            position: PositionTolerance::Ball(position),
+            orientation: OrientationTolerance::Angle(orientation),
+        }
+    }
+
+    /// This tolerance with the rotation about the tool's z axis free, the
+    /// axis within `within` radians of the goal's.
+    pub fn free_axis(self, within: f64) -> Tolerance {
+        Tolerance {
+            orientation: OrientationTolerance::FreeAxis { within },
+            ..self
+        }
+    }
+
+    /// Checks every value; the error names the field.
+    pub fn validate(&self) -> Result<()> {
+        match self.position {
+            PositionTolerance::Ball(r) => positive("options.tolerance.position", r)?,
+            PositionTolerance::Box(b) => {
+                for (i, &x) in b.iter().enumerate() {
+                    positive(&format!("options.tolerance.position_box[{i}]"), x)?;
+                }
+            }
+        }
+        match self.orientation {
+            OrientationTolerance::Angle(a) => positive("options.tolerance.orientation", a)?,
+            OrientationTolerance::FreeAxis { within } => {
+                positive("options.tolerance.free_axis", within)?
+            }
+        }
+        Ok(())
+    }
+
+    /// The goal a solve with this tolerance solves for: with a free tool axis
+    /// a pose goal becomes the [aim goal](crate::Goal::Aim) of its position
+    /// and z axis; every other goal stays.
+    pub fn solved_goal(&self, goal: &Goal) -> Goal {
+        match (self.orientation, goal) {
+            (OrientationTolerance::FreeAxis { .. }, Goal::Pose(p)) => Goal::Aim {
+                position: nalgebra::Point3::from(p.translation.vector),
+                direction: nalgebra::Unit::new_normalize(p.rotation * nalgebra::Vector3::z()),
+            },
+            _ => *goal,
+        }
+    }
+
+    /// How far (metres) the tip may stay from the goal position at most: the
+    /// ball's radius or the box's half-diagonal.
+    pub fn reach_slack(&self) -> f64 {
+        match self.position {
+            PositionTolerance::Ball(r) => r,
+            PositionTolerance::Box(b) => (b[0] * b[0] + b[1] * b[1] + b[2] * b[2]).sqrt(),
+        }
+    }
+
+    /// Whether a tip pose meets `goal` (the goal solved for) within this
+    /// tolerance: (position, orientation).
+    pub fn meets(&self, goal: &Goal, tip: &nalgebra::Isometry3<f64>) -> (bool, bool) {
+        let (pe, oe) = goal.errors(tip);
+        let position = match self.position {
+            PositionTolerance::Ball(r) => pe <= r,
+            PositionTolerance::Box(b) => {
+                let d = tip.translation.vector - goal.point().coords;
+                match goal {
+                    Goal::Pose(p) => {
+                        let local = p.rotation.inverse() * d;
+                        (0..3).all(|i| local[i].abs() <= b[i])
+                    }
+                    // Roll free: along the axis within z, across it within
+                    // the smaller of x and y.
+                    Goal::Aim { direction, .. } => {
+                        let along = d.dot(direction);
+                        along.abs() <= b[2]
+                            && (d - direction.into_inner() * along).norm() <= b[0].min(b[1])
+                    }
+                    Goal::Position(_) => (0..3).all(|i| d[i].abs() <= b[i]),
+                }
+            }
+        };
+        let orientation = match self.orientation {
+            OrientationTolerance::Angle(a) => oe <= a,
+            OrientationTolerance::FreeAxis { within } => oe <= within,
+        };
+        (position, orientation)
+    }
+
+    /// The smallest of its bounds (metres or radians): what polish must
+    /// reach to land within every one of them.
+    pub fn tightest(&self) -> f64 {
+        let p = match self.position {
+            PositionTolerance::Ball(r) => r,
+            PositionTolerance::Box(b) => b.iter().copied().fold(f64::INFINITY, f64::min),
+        };
+        let o = match self.orientation {
+            OrientationTolerance::Angle(a) => a,
+            OrientationTolerance::FreeAxis { within } => within,
+        };
+        p.min(o)
+    }
+}
+
+/// Where the tip's position may be.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PositionTolerance {
+    /// Within this many metres of the goal position.
+    Ball(f64),
+    /// Within ± these half-widths (metres) along the goal frame's x, y and z
+    /// axes (the base frame's for position goals; for aim goals and a free
+    /// tool axis, within z along the axis and the smaller of x and y across
+    /// it).
+    Box([f64; 3]),
+}
+
+/// How the tip may be turned.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum OrientationTolerance {
+    /// A rotation of at most this many radians from the goal's orientation
+    /// (for an aim goal: between the tool's z axis and the goal direction).
+    Angle(f64),
+    /// Rotation about the tool's z axis free (a 5-D goal: position and
+    /// approach direction), the z axis within `within` radians of the goal
+    /// orientation's. A pose goal is then solved as [`Goal::Aim`](crate::Goal::Aim).
+    FreeAxis {
+        /// Largest angle between the tool's z axis and the goal's, radians.
+        within: f64,
+    },
+}
+
+/// Which valid answer a solve returns.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Prefer {
+    /// The first valid answer (fewest attempts).
+    #[default]
+    Fast,
+    /// The answer of least weighted joint travel from the
+    /// [reference](Options::reference): the first start, then starts nearest
+    /// the reference, each answer slid towards it along the goal's solutions
+    /// (see [`Tuning::nearest_answers`]).
+    Nearest,
+    /// The answer with the largest minimum clearance among those found
+    /// within the budget (every attempt runs).
+    Clearance,
+}
+
+impl Prefer {
+    /// The name scene files and the CLI use: `fast`, `nearest`, `clearance`.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Prefer::Fast => "fast",
+            Prefer::Nearest => "nearest",
+            Prefer::Clearance => "clearance",
+        }
+    }
+
+    /// The preference named `name` (as [`Prefer::as_str`]).
+    pub fn from_name(name: &str) -> Result<Prefer> {
+        match name {
+            "fast" => Ok(Prefer::Fast),
+            "nearest" => Ok(Prefer::Nearest),
+            "clearance" => Ok(Prefer::Clearance),
+            _ => Err(Error::Invalid(format!(
+                "prefer: {name:?} is not one of fast, nearest, clearance"
+            ))),
+        }
     }
 }
 
@@ -325,6 +591,14 @@ fn positive(field: &str, x: f64) -> Result<()> {
         Ok(())
     } else {
         Err(invalid(field, x, "a finite number > 0"))
+    }
+}
+
+fn finite(field: &str, x: f64) -> Result<()> {
+    if x.is_finite() {
+        Ok(())
+    } else {
+        Err(invalid(field, x, "a finite number"))
     }
 }
 
@@ -393,14 +667,14 @@ mod tests {
                 .contains("options.max_attempts")
         );
         let o = Options {
-            position_tolerance: -1.0,
+            tolerance: Tolerance::new(-1.0, 0.1),
             ..Options::default()
         };
         assert!(
             o.validate()
                 .unwrap_err()
                 .to_string()
-                .contains("position_tolerance")
+                .contains("options.tolerance.position")
         );
     }
 }

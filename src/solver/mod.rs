@@ -22,8 +22,8 @@ mod solution;
 mod starts;
 
 pub use config::{
-    Anchors, Config, Continuation, GraphSettings, Options, PolishSettings, Preconditioner, QpMode,
-    TrustRegionSettings, Tuning,
+    Anchors, Config, Continuation, GraphSettings, Options, OrientationTolerance, PolishSettings,
+    PositionTolerance, Preconditioner, Prefer, QpMode, Tolerance, TrustRegionSettings, Tuning,
 };
 pub use solution::{Failures, Solution, Status};
 
@@ -41,7 +41,7 @@ use crate::graph::{Edge, Graph, Sphere};
 use crate::obstacle::{Obstacle, cover};
 use crate::polish::Polisher;
 use crate::riemannian::Workspace;
-use crate::robot::{Chain, ChainKind};
+use crate::robot::{Chain, ChainKind, Limits};
 
 use attempt::Attempt;
 use starts::Pool;
@@ -70,6 +70,17 @@ pub(crate) struct Setup {
     flips: Vec<usize>,
 }
 
+/// Which graph an attempt uses: the solver's shared one, or one built for
+/// the solve's consistency limits.
+enum GraphRef {
+    Shared,
+    Window(Arc<Graph>),
+}
+
+/// Most polishes spent sliding an answer towards the reference
+/// ([`Prefer::Nearest`]).
+const SLIDE_STEPS: usize = 8;
+
 /// Most flippable joints whose flips, alone and combined, are tried on an
 /// answer in collision.
 const MAX_FLIPS: usize = 3;
@@ -94,6 +105,14 @@ impl Setup {
             col.clearance(&self.chain, frames)
                 .is_none_or(|c| c.distance >= margin)
         })
+    }
+
+    /// Whether `chain` at configuration `q` keeps `margin` from every
+    /// obstacle.
+    fn clear_at(&self, chain: &Chain, q: &[f64], margin: f64) -> bool {
+        let mut frames = vec![Isometry3::identity(); chain.dof() + 1];
+        chain.body_frames(q, &mut frames);
+        self.clear(&frames, margin)
     }
 
     /// How far a tip pose is from a goal, for choosing starts: the position
@@ -136,7 +155,24 @@ pub struct Solver {
     /// Start pool entries by closeness to the current goal.
     pool_order: Vec<(f64, usize)>,
     polisher: Polisher,
+    /// A copy of the chain whose joint limits are the consistency limits of
+    /// the current solve (made on first use, its limits reset per solve).
+    windowed: Option<Chain>,
+    /// Whether the current solve has consistency limits.
+    window_on: bool,
+    /// The graphs built for the current solve's consistency limits.
+    window_graphs: Vec<(GoalKind, bool, Arc<Graph>)>,
+    /// The planner's validity check, if set.
+    validity: Option<Validity>,
+    /// Answers the validity check rejected in the current solve.
+    rejections: usize,
 }
+
+/// A planner's own check of a candidate configuration (its self-collision
+/// model, an attached object, a custom cost): `false` rejects it, and the
+/// search goes on as after a collision. Shared by a solver's clones, so it
+/// must be `Send + Sync`.
+pub type Validity = Arc<dyn Fn(&[f64]) -> bool + Send + Sync>;
 
 impl Solver {
     /// A solver for `chain` in free space. An error where `config` does not
@@ -225,6 +261,11 @@ impl Solver {
             q_flip: Vec::new(),
             pool_order: Vec::new(),
             polisher,
+            windowed: None,
+            window_on: false,
+            window_graphs: Vec::new(),
+            validity: None,
+            rejections: 0,
         })
     }
 
@@ -239,11 +280,63 @@ impl Solver {
     }
 
     /// Sets what the next solves use. An error where `options` do not
-    /// [validate](Options::validate); the options in force stay then.
+    /// [validate](Options::validate), or a per-joint vector has not one value
+    /// per joint (consistency limits: one value or one per joint); the
+    /// options in force stay then.
     pub fn set_options(&mut self, options: Options) -> Result<()> {
         options.validate()?;
+        let dof = self.setup.chain.dof();
+        let lengths = [
+            (
+                "options.reference",
+                options.reference.as_ref().map(Vec::len),
+                false,
+            ),
+            (
+                "options.joint_weights",
+                options.joint_weights.as_ref().map(Vec::len),
+                false,
+            ),
+            (
+                "options.consistency",
+                options.consistency.as_ref().map(Vec::len),
+                true,
+            ),
+        ];
+        for (field, len, one) in lengths {
+            if let Some(n) = len
+                && n != dof
+                && !(one && n == 1)
+            {
+                return Err(Error::Invalid(format!(
+                    "{field}: {n} values given, the chain {} has {dof} joints",
+                    self.setup.chain.name
+                )));
+            }
+        }
         self.options = options;
         Ok(())
+    }
+
+    /// Sets (or with `None` clears) the planner's validity check: every
+    /// answer that passes the pose, limit and collision checks is also put
+    /// to it, and a rejected one makes the search go on (see [`Validity`]).
+    ///
+    /// ```
+    /// use std::sync::Arc;
+    /// use edmik::{Chain, Config, Goal, Solver, Status};
+    /// let chain = Chain::planar(3);
+    /// let goal = Goal::Pose(chain.fk(&[0.3, 0.8, -0.2]));
+    /// let mut solver = Solver::new(chain, Config::default())?;
+    /// // Only elbow-down answers: the middle joint bent negatively.
+    /// solver.set_validity(Some(Arc::new(|q: &[f64]| q[1] < 0.0)));
+    /// let sol = solver.solve(&goal);
+    /// assert_eq!(sol.status, Status::Solved);
+    /// assert!(sol.q[1] < 0.0);
+    /// # Ok::<(), edmik::Error>(())
+    /// ```
+    pub fn set_validity(&mut self, validity: Option<Validity>) {
+        self.validity = validity;
     }
 
     /// Sets the seed of the random restarts for the next solves.
@@ -342,52 +435,134 @@ impl Solver {
         Ok(())
     }
 
+    /// Solves for `goal` as [`Solver::solve_from`] does, and returns up to
+    /// `k` valid answers, pairwise at least `min_separation` apart in
+    /// weighted joint space ([`Options::joint_weights`]): distinct branches
+    /// and turns of the same goal. Attempts go on until `k` are found or the
+    /// budget is spent; each answer's flips are tried as candidates too. The
+    /// answers are sorted by [`Options::prefer`] (`fast`: in the order
+    /// found); their `attempts`, `iterations` and `time` are the whole
+    /// call's. Never empty: without a valid answer, the one element is the
+    /// best attempt with its status. An error where `start` does not hold
+    /// one finite angle per joint or `k` is 0.
+    pub fn solve_many(
+        &mut self,
+        goal: &Goal,
+        start: &[f64],
+        k: usize,
+        min_separation: f64,
+    ) -> Result<Vec<Solution>> {
+        self.check_configuration("start", start)?;
+        if k == 0 {
+            return Err(Error::Invalid("solve_many: k must be at least 1".into()));
+        }
+        if !(min_separation.is_finite() && min_separation >= 0.0) {
+            return Err(Error::Invalid(format!(
+                "solve_many: min_separation must be a finite number ≥ 0, got {min_separation}"
+            )));
+        }
+        Ok(self.search(goal, start, false, Some((k, min_separation))))
+    }
+
+    /// Solves every goal of `goals`, in parallel on rayon's threads, each
+    /// as [`Solver::solve`] would (same options and seed): the answers are
+    /// the same as one by one, in the order of `goals`. Each thread works on
+    /// its own clone of the solver, which shares the graphs and start pool
+    /// (build them first with [`Solver::prepare`] to keep that out of the
+    /// goals' times).
+    pub fn solve_all(&self, goals: &[Goal]) -> Vec<Solution> {
+        use rayon::prelude::*;
+        goals
+            .par_iter()
+            .map_init(|| self.clone(), |s, g| s.solve(g))
+            .collect()
+    }
+
     fn run(&mut self, goal: &Goal, start: &[f64], warm: bool) -> Solution {
+        self.search(goal, start, warm, None)
+            .into_iter()
+            .next()
+            .expect("a search answers")
+    }
+
+    /// The restart loop. `many`: collect up to `k` valid answers at least
+    /// the separation apart ([`Solver::solve_many`]); else one answer, by
+    /// [`Options::prefer`].
+    fn search(
+        &mut self,
+        asked: &Goal,
+        start: &[f64],
+        warm: bool,
+        many: Option<(usize, f64)>,
+    ) -> Vec<Solution> {
         let t0 = Instant::now();
         let setup = Arc::clone(&self.setup);
         let chain = &setup.chain;
         let seed = self.options.seed;
-        let excess = unreachable_by(chain, goal);
-        if excess > 0.0 {
-            return Solution {
-                status: Status::Unreachable { excess },
-                q: start.to_vec(),
-                position_error: f64::NAN,
-                orientation_error: f64::NAN,
-                failures: Failures {
-                    position: true,
-                    ..Failures::default()
-                },
-                clearance: None,
-                recovery_residual: 0.0,
-                attempts: 0,
-                iterations: 0,
-                inner_iterations: 0,
-                cost: f64::NAN,
-                polish: None,
-                warm: false,
-                time: t0.elapsed(),
-                seed,
-            };
+        let goal = &self.options.tolerance.solved_goal(asked);
+        let reference = self
+            .options
+            .reference
+            .clone()
+            .unwrap_or_else(|| start.to_vec());
+        self.window_on = false;
+        if let Some(delta) = &self.options.consistency {
+            let limits = window(chain, &reference, delta);
+            let w = self.windowed.get_or_insert_with(|| chain.clone());
+            for (j, l) in w.joints.iter_mut().zip(limits) {
+                j.limits = l;
+            }
+            self.window_on = true;
+            self.window_graphs.clear();
         }
+        // Beyond reach by more than the position tolerance allows.
+        let excess = unreachable_by(chain, goal);
+        if excess > self.options.tolerance.reach_slack() {
+            let failures = Failures {
+                position: true,
+                ..Failures::default()
+            };
+            let mut sol = self.answer(asked, goal, &reference, start.to_vec(), failures);
+            sol.status = Status::Unreachable { excess };
+            (sol.position_error, sol.orientation_error) = (f64::NAN, f64::NAN);
+            sol.time = t0.elapsed();
+            return vec![sol];
+        }
+        let prefer = self.options.prefer;
+        // Valid answers wanted before the search stops.
+        let (wanted, separation) = match (many, prefer) {
+            (Some((k, sep)), _) => (k, sep),
+            (None, Prefer::Fast) => (1, 0.0),
+            (None, Prefer::Nearest) => (setup.config.tuning.nearest_answers, 0.0),
+            (None, Prefer::Clearance) => (usize::MAX, 0.0),
+        };
+        self.rejections = 0;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut best: Option<(Attempt, Vec<f64>)> = None;
+        let mut found: Vec<(Attempt, Vec<f64>)> = Vec::new();
         let (mut iterations, mut inner) = (0, 0);
         let mut attempts = 0;
-        // Alike imprecise attempts, and the pose error of the first of them.
+        // Alike approximate attempts, and the pose error of the first of them.
         let mut imprecise = (0usize, f64::INFINITY);
         let mut warm_win = false;
         if warm && self.setup.config.polish {
             self.q.copy_from_slice(start);
             let polish = self.polish(&setup, goal);
             let a = self.verify(&setup, goal, None, 0.0, Some(polish));
-            warm_win = a.failures.none() && polish.converged;
+            warm_win = a.failures.none();
+            if warm_win {
+                self.keep(&setup, goal, &a, &reference, separation, &mut found);
+            }
             best = Some((a, self.q.clone()));
         }
-        while !warm_win && attempts < self.options.max_attempts {
+        let mut approximate_stop = false;
+        while found.len() < wanted && attempts < self.options.max_attempts {
+            if warm_win && wanted == 1 {
+                break;
+            }
             if attempts == 0 {
                 self.q.copy_from_slice(start);
-                chain.clamp(&mut self.q);
+                self.clamp(chain);
             } else {
                 // Two restarts from the pool for every random one: the pool's
                 // nearest entries may all lie in one basin.
@@ -395,6 +570,7 @@ impl Solver {
                 if k % 3 == 2 || !self.pool_start(&setup, goal, k - k / 3) {
                     self.random_start(&setup, &mut rng);
                 }
+                self.clamp(chain);
             }
             attempts += 1;
             // Attempts of a redundant chain alternate: the free-space graph
@@ -408,16 +584,13 @@ impl Solver {
             let (a, report) = self.attempt(&setup, goal, with_obstacles, path);
             iterations += report.iterations;
             inner += report.inner_iterations;
-            // With polish, keep trying until an answer is also precise, or
-            // until enough attempts say it cannot be.
-            let done = a.failures.none() && a.polish.is_none_or(|p| p.converged);
             let k = if setup.obstacles.is_empty() {
                 self.setup.config.tuning.imprecise_attempts
             } else {
                 0
             };
             let error = a.position_error + a.orientation_error;
-            if a.failures.none() && !done {
+            if a.failures.pose_only() && error <= self.options.approximate_within {
                 // The first error of the run again: one more alike attempt;
                 // another error starts the count anew.
                 let alike = (error - imprecise.1).abs() <= 0.1 * imprecise.1;
@@ -427,40 +600,297 @@ impl Solver {
                     (1, error)
                 };
             }
-            let done = done || (k > 0 && imprecise.0 >= k);
+            if a.failures.none() {
+                self.keep(&setup, goal, &a, &reference, separation, &mut found);
+                if many.is_some() {
+                    self.keep_flips(&setup, goal, &a, &reference, separation, &mut found);
+                }
+            }
             if best.as_ref().is_none_or(|(b, _)| a.key() < b.key()) {
                 best = Some((a, self.q.clone()));
             }
-            if done || self.options.time_budget.is_some_and(|b| t0.elapsed() >= b) {
+            approximate_stop = found.is_empty() && k > 0 && imprecise.0 >= k;
+            if approximate_stop || self.options.time_budget.is_some_and(|b| t0.elapsed() >= b) {
                 break;
             }
         }
-        let (a, q) = best.expect("at least one attempt");
-        let status = if a.failures.none() {
-            Status::Solved
-        } else if a.failures.pose() == 0 {
-            Status::NoCollisionFreeSolution
-        } else {
-            Status::NotConverged
+        let _ = approximate_stop;
+        let stats = |s: &mut Solution| {
+            s.attempts = attempts;
+            s.iterations = iterations;
+            s.inner_iterations = inner;
+            s.warm = warm_win && attempts == 0;
+            s.time = t0.elapsed();
         };
-        Solution {
-            status,
-            q,
-            position_error: a.position_error,
-            orientation_error: a.orientation_error,
-            failures: a.failures,
-            clearance: a.clearance,
-            recovery_residual: a.residual,
-            attempts,
-            iterations,
-            inner_iterations: inner,
-            cost: a.report.map_or(0.0, |r| r.cost),
-            polish: a.polish,
-            warm: warm_win,
-            time: t0.elapsed(),
-            seed,
+        if found.is_empty() {
+            let (a, q) = best.expect("at least one attempt");
+            let mut sol = self.answer(asked, goal, &reference, q, a.failures);
+            let approximate = a.failures.pose_only()
+                && a.position_error.max(a.orientation_error) <= self.options.approximate_within;
+            sol.status = if approximate {
+                Status::Approximate
+            } else if a.failures.pose() == 0 && a.failures.collision {
+                Status::NoCollisionFreeSolution
+            } else if a.failures.pose() == 0 && a.failures.rejected {
+                Status::Rejected
+            } else {
+                Status::NotConverged
+            };
+            self.fill(&mut sol, &a);
+            stats(&mut sol);
+            return vec![sol];
+        }
+        // Nearest first, or the most clearance first; `fast` keeps the order
+        // found (a stable sort: ties keep it too).
+        let travel = |s: &(Attempt, Vec<f64>)| self.travel(&s.1, &reference);
+        let mut order: Vec<usize> = (0..found.len()).collect();
+        match prefer {
+            Prefer::Fast => {}
+            Prefer::Nearest => {
+                order.sort_by(|&i, &j| travel(&found[i]).total_cmp(&travel(&found[j])))
+            }
+            Prefer::Clearance => order.sort_by(|&i, &j| {
+                let c = |a: &Attempt| a.clearance.map_or(f64::INFINITY, |c| c.distance);
+                c(&found[j].0).total_cmp(&c(&found[i].0))
+            }),
+        }
+        if many.is_none() {
+            order.truncate(1);
+        }
+        let mut out = Vec::with_capacity(order.len());
+        for i in order {
+            let (a, q) = &found[i];
+            let mut sol = self.answer(asked, goal, &reference, q.clone(), a.failures);
+            sol.status = Status::Solved;
+            self.fill(&mut sol, a);
+            stats(&mut sol);
+            out.push(sol);
+        }
+        out
+    }
+
+    /// Keeps the valid answer `a` (in `self.q`) among `found`, for
+    /// [`Prefer::Nearest`] after sliding it towards the reference, unless it
+    /// lies within `separation` of one found before.
+    fn keep(
+        &mut self,
+        setup: &Setup,
+        goal: &Goal,
+        a: &Attempt,
+        reference: &[f64],
+        separation: f64,
+        found: &mut Vec<(Attempt, Vec<f64>)>,
+    ) {
+        let mut a = *a;
+        if self.options.prefer == Prefer::Nearest {
+            a = self.slide(setup, goal, a, reference);
+        }
+        let near = found
+            .iter()
+            .any(|(_, q)| self.distance(q, &self.q) < separation.max(1e-9));
+        if !near {
+            found.push((a, self.q.clone()));
         }
     }
+
+    /// Slides the valid answer `a` (in `self.q`) of a redundant chain
+    /// towards `reference` along the goal's solutions: a move towards the
+    /// reference, then polish back onto the goal (its least-norm correction
+    /// undoes only the part of the move that leaves the solutions), kept
+    /// while the answer stays valid and travels less; at most
+    /// [`SLIDE_STEPS`] polishes. The answer, in `self.q`, is returned.
+    fn slide(&mut self, setup: &Setup, goal: &Goal, a: Attempt, reference: &[f64]) -> Attempt {
+        if !redundant(&setup.chain, goal) || !setup.config.polish {
+            return a;
+        }
+        let mut a = a;
+        let mut travel = self.travel(&self.q, reference);
+        let mut step = 1.0;
+        let kept = self.q.clone();
+        let mut at = kept.clone();
+        for _ in 0..SLIDE_STEPS {
+            if travel < 1e-9 || step < 1.0 / 64.0 {
+                break;
+            }
+            for ((q, &x), &r) in self.q.iter_mut().zip(&at).zip(reference) {
+                *q = x + step * (r - x);
+            }
+            self.clamp(&setup.chain);
+            let p = self.probe(setup, goal);
+            let f = self.verify(setup, goal, a.report, a.residual, Some(p));
+            let t = self.travel(&self.q, reference);
+            if f.failures.none() && t < travel {
+                (a, travel) = (f, t);
+                at.clone_from(&self.q);
+            } else {
+                step *= 0.5;
+            }
+        }
+        self.q = at;
+        a
+    }
+
+    /// [`Solver::keep`] for the flips of the valid answer in `self.q` (which
+    /// stays).
+    fn keep_flips(
+        &mut self,
+        setup: &Setup,
+        goal: &Goal,
+        a: &Attempt,
+        reference: &[f64],
+        separation: f64,
+        found: &mut Vec<(Attempt, Vec<f64>)>,
+    ) {
+        let flips = setup.chain.flippable();
+        if flips.is_empty() || flips.len() > MAX_FLIPS {
+            return;
+        }
+        let answer = self.q.clone();
+        let all = 1usize << flips.len();
+        for mask in 1..all {
+            self.q.clone_from(&answer);
+            let mut exact = true;
+            for (bit, &j) in flips.iter().enumerate() {
+                if mask >> bit & 1 == 1 {
+                    exact &= setup.chain.flip(&mut self.q, j, &mut self.frames);
+                }
+            }
+            if exact && self.within_limits(&setup.chain) {
+                let f = self.verify(setup, goal, a.report, a.residual, a.polish);
+                if f.failures.none() {
+                    self.keep(setup, goal, &f, reference, separation, found);
+                }
+            }
+        }
+        self.q = answer;
+    }
+
+    /// Clamps `self.q` into the limits the current solve keeps.
+    fn clamp(&mut self, chain: &Chain) {
+        match &self.windowed {
+            Some(w) if self.window_on => w.clamp(&mut self.q),
+            _ => chain.clamp(&mut self.q),
+        }
+    }
+
+    /// Whether `self.q` keeps the limits of the current solve.
+    fn within_limits(&self, chain: &Chain) -> bool {
+        let tol = self.setup.config.tuning.limit_tolerance;
+        match &self.windowed {
+            Some(w) if self.window_on => w.within_limits(&self.q, tol),
+            _ => chain.within_limits(&self.q, tol),
+        }
+    }
+
+    /// The graph for goals of `kind` with the obstacle bounds or without:
+    /// the solver's own, or with consistency limits one built for them (once
+    /// per solve).
+    fn graph_for(&mut self, setup: &Setup, kind: GoalKind, obstacles: bool) -> GraphRef {
+        if !self.window_on {
+            return GraphRef::Shared;
+        }
+        if let Some((_, _, g)) = self
+            .window_graphs
+            .iter()
+            .find(|(k, o, _)| *k == kind && *o == obstacles)
+        {
+            return GraphRef::Window(Arc::clone(g));
+        }
+        let spheres: &[Sphere] = if obstacles { &setup.spheres } else { &[] };
+        let chain = self.windowed.as_ref().expect("a windowed chain");
+        let g = Arc::new(Graph::new(chain, kind, spheres, &setup.graph_settings));
+        self.window_graphs.push((kind, obstacles, Arc::clone(&g)));
+        GraphRef::Window(g)
+    }
+
+    /// The answer for configuration `q`: errors against the `goal` solved
+    /// and, with a free tool axis, the roll from the `asked` pose.
+    fn answer(
+        &self,
+        asked: &Goal,
+        goal: &Goal,
+        reference: &[f64],
+        q: Vec<f64>,
+        failures: Failures,
+    ) -> Solution {
+        let tip = self.setup.chain.fk(&q);
+        let (position_error, orientation_error) = goal.errors(&tip);
+        let roll = match (asked, goal) {
+            (Goal::Pose(g), Goal::Aim { .. }) => {
+                // The tip's x axis in the goal frame, about the goal's z.
+                let x = (g.rotation.inverse() * tip.rotation) * nalgebra::Vector3::x();
+                Some(x.y.atan2(x.x))
+            }
+            _ => None,
+        };
+        Solution {
+            status: Status::NotConverged,
+            travel: self.travel(&q, reference),
+            q,
+            position_error,
+            orientation_error,
+            roll,
+            failures,
+            clearance: None,
+            recovery_residual: 0.0,
+            attempts: 0,
+            rejections: self.rejections,
+            iterations: 0,
+            inner_iterations: 0,
+            cost: f64::NAN,
+            polish: None,
+            warm: false,
+            time: std::time::Duration::ZERO,
+            seed: self.options.seed,
+        }
+    }
+
+    /// Copies what attempt `a` measured into `sol`.
+    fn fill(&self, sol: &mut Solution, a: &Attempt) {
+        sol.clearance = a.clearance;
+        sol.recovery_residual = a.residual;
+        sol.cost = a.report.map_or(0.0, |r| r.cost);
+        sol.polish = a.polish;
+    }
+
+    /// Weighted joint travel from `reference` to `q`, radians.
+    fn travel(&self, q: &[f64], reference: &[f64]) -> f64 {
+        self.distance(q, reference)
+    }
+
+    /// Weighted joint-space distance `√Σ wᵢ (aᵢ − bᵢ)²`.
+    fn distance(&self, a: &[f64], b: &[f64]) -> f64 {
+        let w = self.options.joint_weights.as_deref();
+        a.iter()
+            .zip(b)
+            .enumerate()
+            .map(|(i, (x, y))| w.map_or(1.0, |w| w[i]) * (x - y) * (x - y))
+            .sum::<f64>()
+            .sqrt()
+    }
+}
+
+/// The joint limits within ±`delta` of `reference` (one value: for every
+/// joint), intersected with `chain`'s own.
+fn window(chain: &Chain, reference: &[f64], delta: &[f64]) -> Vec<Option<Limits>> {
+    chain
+        .joints
+        .iter()
+        .zip(reference)
+        .enumerate()
+        .map(|(i, (j, &r))| {
+            let d = delta[if delta.len() == 1 { 0 } else { i }];
+            let (mut lo, mut hi) = (r - d, r + d);
+            if let Some(l) = j.limits {
+                lo = lo.max(l.lower);
+                hi = hi.min(l.upper);
+            }
+            Some(Limits {
+                lower: lo,
+                upper: hi.max(lo),
+            })
+        })
+        .collect()
 }
 
 /// Whether `chain` has more joints than `goal` constrains: only then do its

@@ -11,8 +11,16 @@ use crate::polish::PolishReport;
 /// Outcome of a solve.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Status {
-    /// Every check passed: pose, limits and (with obstacles) clearance.
+    /// Every check passed: pose within the tolerance, limits (and
+    /// consistency limits), clearance with obstacles, and the validity check
+    /// where one is set.
     Solved,
+    /// The budget was spent, or alike attempts showed the goal lies just
+    /// beyond what the chain reaches exactly; the best answer is within
+    /// limits and clear but outside the tolerance, within
+    /// [`Options::approximate_within`](super::Options::approximate_within)
+    /// (its errors are reported).
+    Approximate,
     /// The goal is provably out of reach, by `excess` metres.
     Unreachable {
         /// How far beyond the chain's reach the goal lies.
@@ -21,6 +29,10 @@ pub enum Status {
     /// The budget was spent; the best attempt reaches the goal within limits
     /// but collides (its clearance is reported).
     NoCollisionFreeSolution,
+    /// The budget was spent; the best answer reaches the goal within limits
+    /// and clear of obstacles, but the validity check rejected it (and every
+    /// other such answer).
+    Rejected,
     /// The budget was spent without an attempt that reaches the goal within
     /// limits.
     NotConverged,
@@ -31,6 +43,8 @@ impl Status {
     pub fn as_str(&self) -> &'static str {
         match self {
             Status::Solved => "solved",
+            Status::Approximate => "approximate",
+            Status::Rejected => "rejected",
             Status::Unreachable { .. } => "unreachable",
             Status::NoCollisionFreeSolution => "no_collision_free_solution",
             Status::NotConverged => "not_converged",
@@ -49,12 +63,14 @@ pub struct Failures {
     pub limits: bool,
     /// Clearance below the margin.
     pub collision: bool,
+    /// The validity check rejected it.
+    pub rejected: bool,
 }
 
 impl Failures {
     /// Whether every check passed.
     pub fn none(&self) -> bool {
-        !(self.position || self.orientation || self.limits || self.collision)
+        !(self.position || self.orientation || self.limits || self.collision || self.rejected)
     }
 
     /// The failed checks by name.
@@ -64,6 +80,7 @@ impl Failures {
             (self.orientation, "orientation"),
             (self.limits, "limits"),
             (self.collision, "collision"),
+            (self.rejected, "rejected"),
         ]
         .iter()
         .filter(|f| f.0)
@@ -73,7 +90,12 @@ impl Failures {
 
     /// Only the collision check failed.
     pub(crate) fn collision_only(&self) -> bool {
-        self.collision && self.pose() == 0
+        self.collision && self.pose() == 0 && !self.rejected
+    }
+
+    /// Only the pose checks (position, orientation) failed.
+    pub(crate) fn pose_only(&self) -> bool {
+        (self.position || self.orientation) && !self.limits && !self.collision && !self.rejected
     }
 
     /// The number of pose checks failed (position, orientation, limits).
@@ -92,8 +114,16 @@ pub struct Solution {
     pub q: Vec<f64>,
     /// Position error by forward kinematics, metres.
     pub position_error: f64,
-    /// Orientation error by forward kinematics (full rotation angle), radians.
+    /// Orientation error by forward kinematics, radians: the full rotation
+    /// angle, or with a free tool axis (and for aim goals) the angle between
+    /// the tool's z axis and the goal's.
     pub orientation_error: f64,
+    /// With a free tool axis on a pose goal: the turn of the answer about the
+    /// tool's z axis from the goal orientation, radians in (−π, π].
+    pub roll: Option<f64>,
+    /// Weighted joint travel from the reference configuration (the start, or
+    /// [`Options::reference`](super::Options::reference)), radians.
+    pub travel: f64,
     /// Checks the best attempt failed.
     pub failures: Failures,
     /// Smallest clearance of the best attempt and between what (`None`
@@ -103,6 +133,8 @@ pub struct Solution {
     pub recovery_residual: f64,
     /// Attempts made.
     pub attempts: usize,
+    /// Answers the validity check rejected.
+    pub rejections: usize,
     /// Trust-region iterations over all attempts.
     pub iterations: usize,
     /// Inner (conjugate-gradient) iterations over all attempts.
@@ -130,9 +162,10 @@ impl Serialize for Solution {
     /// The fields of the CLI's `--json` per goal (a contract: names never
     /// change, fields may be added): `status`, `unreachable_by`, `q`,
     /// `position_error`, `orientation_error` (`null` when not finite),
-    /// `within_limits`, `failed`, `min_clearance`, `recovery_residual`,
-    /// `attempts`, `iterations`, `inner_iterations`, `cost`, `polish_steps`,
-    /// `warm`, `time_ms`, `seed`.
+    /// `roll` (free tool axis only), `travel`, `within_limits`, `failed`,
+    /// `min_clearance`, `recovery_residual`, `attempts`, `rejections`,
+    /// `iterations`, `inner_iterations`, `cost`, `polish_steps`, `warm`,
+    /// `time_ms`, `seed`.
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         #[derive(Serialize)]
         struct Json<'a> {
@@ -141,11 +174,15 @@ impl Serialize for Solution {
             q: &'a [f64],
             position_error: Option<f64>,
             orientation_error: Option<f64>,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            roll: Option<f64>,
+            travel: Option<f64>,
             within_limits: bool,
             failed: Vec<&'static str>,
             min_clearance: Option<f64>,
             recovery_residual: f64,
             attempts: usize,
+            rejections: usize,
             iterations: usize,
             inner_iterations: usize,
             cost: Option<f64>,
@@ -164,11 +201,14 @@ impl Serialize for Solution {
             q: &self.q,
             position_error: finite(self.position_error),
             orientation_error: finite(self.orientation_error),
+            roll: self.roll,
+            travel: finite(self.travel),
             within_limits: !self.failures.limits,
             failed: self.failures.names(),
             min_clearance: self.clearance.map(|c| c.distance),
             recovery_residual: self.recovery_residual,
             attempts: self.attempts,
+            rejections: self.rejections,
             iterations: self.iterations,
             inner_iterations: self.inner_iterations,
             cost: finite(self.cost),

@@ -155,7 +155,11 @@ impl Solver {
     pub(super) fn random_start(&mut self, setup: &Setup, rng: &mut ChaCha8Rng) {
         let chain = &setup.chain;
         for _ in 0..16 {
-            chain.random_config_into(rng, &mut self.q);
+            // Within the consistency limits where the solve has them.
+            match &self.windowed {
+                Some(w) if self.window_on => w.random_config_into(rng, &mut self.q),
+                _ => chain.random_config_into(rng, &mut self.q),
+            }
             if setup.collision.is_none() {
                 return;
             }

@@ -16,22 +16,21 @@ pub(crate) fn table(a: TableArgs) -> edmik::Result<ExitCode> {
     let (config, mut options) = a.pipeline.pipeline();
     let (mut specs, notes) = match a.suite {
         Suite::Paper => {
-            // The protocol: one attempt, unless asked otherwise.
+            // The protocol: one attempt, unless asked otherwise, and the
+            // paper's success criterion of 0.01 m and rad.
             if a.pipeline.attempts.is_none() {
                 options.max_attempts = 1;
             }
+            options.tolerance = edmik::Tolerance::new(0.01, 0.01);
             eval::table_rows(&a.ur10, Some(a.robots.as_path())).map_err(|e| {
                 edmik::Error::Invalid(format!(
                     "{e} (the paper rows' UR10: run from the edmik checkout, or give --ur10 PATH)"
                 ))
             })?
         }
-        Suite::FreeSpace => {
-            // A success here is precise: pose error at most polish's tolerance.
-            options.position_tolerance = config.tuning.polish.tolerance;
-            options.orientation_tolerance = config.tuning.polish.tolerance;
-            eval::free_space_rows(&a.robots)?
-        }
+        // A success here is precise: the default tolerance, what polish
+        // reaches.
+        Suite::FreeSpace => eval::free_space_rows(&a.robots)?,
     };
     let start = match (a.start, a.suite) {
         (Some(StartArg::Zero), _) | (None, Suite::Paper) => eval::Start::Zero,
