@@ -8,6 +8,8 @@
 //! skip it, where `../shared` is absent.
 #![allow(dead_code)]
 
+pub mod ur;
+
 use std::path::{Path, PathBuf};
 
 use edmik::{Chain, Config, Obstacle, Options, Solver};
