@@ -175,6 +175,9 @@ pub enum AnchorSource {
     /// Behind the goal position along the aim direction, by this many model
     /// units.
     AimBack(f64),
+    /// Ahead of the goal position along the aim direction, by this many
+    /// model units.
+    AimAhead(f64),
 }
 
 /// One point of the model.
@@ -462,12 +465,26 @@ impl Graph {
                 let t = b.member(n, tip_local);
                 b.points[t as usize].anchor = Some(AnchorSource::GoalPosition);
             }
-            GoalKind::Aim => {
+            GoalKind::Aim if chain.kind == ChainKind::Spherical => {
                 let t = b.member(n, tip_local);
                 b.points[t as usize].anchor = Some(AnchorSource::GoalPosition);
                 // The tip body's origin lies behind the tip along the aim.
                 let back = b.member(n, Vector3::zeros());
                 b.points[back as usize].anchor = Some(AnchorSource::AimBack(tip_local.norm()));
+            }
+            GoalKind::Aim => {
+                let t = b.member(n, tip_local);
+                b.points[t as usize].anchor = Some(AnchorSource::GoalPosition);
+                // A point ahead of the tip on its z axis (wherever the tip
+                // frame sits on the body), ahead of the goal along the aim.
+                let ahead = if tip_local.norm() > 0.05 {
+                    tip_local.norm()
+                } else {
+                    1.0
+                };
+                let z = chain.tip.rotation * Vector3::z();
+                let a = b.member(n, tip_local + z * ahead);
+                b.points[a as usize].anchor = Some(AnchorSource::AimAhead(ahead));
             }
         }
         // Planar chains also carry their tip point for position goals.
@@ -584,6 +601,7 @@ impl Graph {
                 }
                 AnchorSource::GoalPosition => pos,
                 AnchorSource::AimBack(d) => pos - dir * d,
+                AnchorSource::AimAhead(d) => pos + dir * d,
             };
             x[i * self.dim..(i + 1) * self.dim].copy_from_slice(&w.as_slice()[..self.dim]);
         }

@@ -13,8 +13,11 @@ use std::time::Duration;
 
 use serde::Serialize;
 
+pub use crate::scene::GoalQuery;
 use crate::scene::Scene;
-use crate::solver::{Config, Options, Solution, Solver};
+use crate::solver::{
+    Config, Options, OrientationTolerance, PositionTolerance, Prefer, Solution, Solver,
+};
 
 /// Mean, median and 95th percentile of a set of durations, in milliseconds.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
@@ -57,6 +60,39 @@ pub struct Overrides {
     /// (`Some(None)`: no budget, attempts only, which keeps answers
     /// independent of the machine's speed).
     pub time_budget: Option<Option<Duration>>,
+    /// Position tolerance, instead of the scene's and its goals'.
+    pub position_tolerance: Option<PositionTolerance>,
+    /// Orientation tolerance, instead of the scene's and its goals'.
+    pub orientation_tolerance: Option<OrientationTolerance>,
+    /// Preference, instead of the scene's and its goals'.
+    pub prefer: Option<Prefer>,
+    /// Clearance slack, instead of the scene's.
+    pub clearance_slack: Option<f64>,
+}
+
+impl Overrides {
+    /// `options` with what these set.
+    pub fn apply(&self, mut options: Options) -> Options {
+        if let Some(n) = self.max_attempts {
+            options.max_attempts = n;
+        }
+        if let Some(budget) = self.time_budget {
+            options.time_budget = budget;
+        }
+        if let Some(p) = self.position_tolerance {
+            options.tolerance.position = p;
+        }
+        if let Some(o) = self.orientation_tolerance {
+            options.tolerance.orientation = o;
+        }
+        if let Some(p) = self.prefer {
+            options.prefer = p;
+        }
+        if let Some(c) = self.clearance_slack {
+            options.clearance_slack = c;
+        }
+        options
+    }
 }
 
 /// The config and options a scene asks for, on top of `base`, then
@@ -67,13 +103,7 @@ pub fn scene_pipeline(
     overrides: &Overrides,
 ) -> (Config, Options) {
     let config = scene.options.config(config.clone());
-    let mut options = scene.options.options(options.clone());
-    if let Some(n) = overrides.max_attempts {
-        options.max_attempts = n;
-    }
-    if let Some(budget) = overrides.time_budget {
-        options.time_budget = budget;
-    }
+    let options = overrides.apply(scene.options.options(options.clone()));
     (config, options)
 }
 
@@ -112,6 +142,10 @@ pub struct GoalAnswer {
     /// Between what the smallest clearance is (`link ↔ obstacle i` or
     /// `link ↔ link`).
     pub clearance_pair: Option<String>,
+    /// With several answers asked for: all of them, the first one included
+    /// (empty otherwise, and then left out of the JSON).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub solutions: Vec<GoalAnswer>,
 }
 
 impl GoalAnswer {
@@ -130,6 +164,7 @@ impl GoalAnswer {
                 .collect(),
             clearance_pair: solution.clearance.map(|c| solver.describe(&c)),
             solution,
+            solutions: Vec::new(),
         }
     }
 }

@@ -33,7 +33,7 @@ use crate::error::Result;
 use crate::goal::Goal;
 use crate::obstacle::Obstacle;
 use crate::robot::Chain;
-use crate::solver::{Config, Options, Solver};
+use crate::solver::{Config, Options, Prefer, Solver, Tolerance};
 
 use schema::{Ctx, RawScene, read, scene_error};
 
@@ -62,18 +62,96 @@ pub struct SceneOptions {
     pub seed: u64,
     /// Also keep non-adjacent links clear of each other.
     pub self_collision: bool,
+    /// Tolerance of every goal without its own (`[options.tolerance]`).
+    /// Default [`Tolerance::default`]: 1e-6 m and rad.
+    pub tolerance: Tolerance,
+    /// Which valid answer a goal without its own `prefer` gets. Default
+    /// `fast`.
+    pub prefer: Prefer,
+    /// Clearance beyond the margin that polish aims for, metres. Default
+    /// 1e-4, as [`Options::clearance_slack`].
+    pub clearance_slack: f64,
+}
+
+/// What a scene's goal asks beyond its pose (the `[[goals]]` entry's
+/// `tolerance`, `prefer`, `reference`, `consistency`, `solutions` and
+/// `min_separation`); what it leaves unset comes from the scene's options.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GoalQuery {
+    /// Its own tolerance.
+    pub tolerance: Option<Tolerance>,
+    /// Its own preference.
+    pub prefer: Option<Prefer>,
+    /// The configuration `nearest` measures travel from and the
+    /// consistency limits are centred on (default: the start).
+    pub reference: Option<Vec<f64>>,
+    /// Consistency limits, radians: one value, or one per joint.
+    pub consistency: Option<Vec<f64>>,
+    /// How many answers to return ([`Solver::solve_many`] where more than
+    /// one). Default 1.
+    pub solutions: usize,
+    /// Least weighted joint-space distance between those answers, radians.
+    /// Default 0.1.
+    pub min_separation: f64,
+}
+
+impl Default for GoalQuery {
+    /// Nothing of its own, one answer.
+    fn default() -> Self {
+        GoalQuery {
+            tolerance: None,
+            prefer: None,
+            reference: None,
+            consistency: None,
+            solutions: 1,
+            min_separation: 0.1,
+        }
+    }
+}
+
+impl GoalQuery {
+    /// `options` with what this goal sets.
+    pub fn options(&self, options: &Options) -> Options {
+        let mut o = options.clone();
+        if let Some(t) = self.tolerance {
+            o.tolerance = t;
+        }
+        if let Some(p) = self.prefer {
+            o.prefer = p;
+        }
+        if self.reference.is_some() {
+            o.reference.clone_from(&self.reference);
+        }
+        if self.consistency.is_some() {
+            o.consistency.clone_from(&self.consistency);
+        }
+        o
+    }
 }
 
 impl Default for SceneOptions {
-    /// No margin, 50 attempts, 50 ms a goal, seed 0, no self-collision.
+    /// No margin, 50 attempts, 50 ms a goal, seed 0, no self-collision, the
+    /// default tolerance and slack, `fast`.
     fn default() -> Self {
+        let o = Options::default();
         SceneOptions {
             margin: 0.0,
             attempts: 50,
             time_budget_ms: 50.0,
             seed: 0,
             self_collision: false,
+            tolerance: o.tolerance,
+            prefer: o.prefer,
+            clearance_slack: o.clearance_slack,
         }
+    }
+}
+
+impl Scene {
+    /// What goal `i` asks beyond its pose (nothing of its own where the
+    /// scene lists no query for it).
+    pub fn query(&self, i: usize) -> GoalQuery {
+        self.queries.get(i).cloned().unwrap_or_default()
     }
 }
 
@@ -92,12 +170,16 @@ impl SceneOptions {
         }
     }
 
-    /// The scene's attempts, time budget and seed, on top of `options`.
+    /// The scene's attempts, time budget, seed, tolerance, preference and
+    /// clearance slack, on top of `options`.
     pub fn options(&self, options: Options) -> Options {
         Options {
             max_attempts: self.attempts,
             time_budget: Some(self.time_budget()),
             seed: self.seed,
+            tolerance: self.tolerance,
+            prefer: self.prefer,
+            clearance_slack: self.clearance_slack,
             ..options
         }
     }
@@ -140,6 +222,9 @@ pub struct Scene {
     pub obstacles: Vec<Obstacle>,
     /// Explicit goals, in file order.
     pub goals: Vec<Goal>,
+    /// What each goal asks beyond its pose, one entry per goal (fewer:
+    /// the rest ask nothing of their own; see [`Scene::query`]).
+    pub queries: Vec<GoalQuery>,
     /// Goals for the engine to draw at random, if asked for.
     pub random_goals: Option<RandomGoals>,
     /// Solver options.

@@ -105,6 +105,7 @@ pub fn load_reference(path: &Path, robots_dir: Option<&Path>) -> Result<Vec<Scen
             chain,
             obstacles,
             goals: Vec::new(),
+            queries: Vec::new(),
             random_goals: Some(RandomGoals {
                 count: 100,
                 seed: entry.scene_seed.unwrap_or(0),

@@ -6,11 +6,12 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Isometry3, Point3, Quaternion, Translation3, Unit, UnitQuaternion, Vector3};
 use serde::Deserialize;
 
-use super::{RandomGoals, Scene, SceneOptions};
+use super::{GoalQuery, RandomGoals, Scene, SceneOptions};
 use crate::error::{Error, MAX_BUDGET_MS, MAX_LENGTH, Result};
 use crate::goal::Goal;
 use crate::obstacle::Obstacle;
 use crate::robot::{Chain, ChainKind, Collider, Shape};
+use crate::solver::{OrientationTolerance, PositionTolerance, Prefer, Tolerance};
 
 pub(super) fn scene_error(path: &str, message: String) -> Error {
     Error::Scene {
@@ -319,6 +320,30 @@ struct RawGoal {
     heading: Option<f64>,
     #[serde(default, deserialize_with = "exact_opt")]
     direction: Option<[f64; 3]>,
+    tolerance: Option<RawTolerance>,
+    prefer: Option<String>,
+    reference: Option<Vec<f64>>,
+    consistency: Option<OneOrMany>,
+    solutions: Option<i64>,
+    min_separation: Option<f64>,
+}
+
+/// A value for every joint, or one for all of them.
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum OneOrMany {
+    One(f64),
+    Many(Vec<f64>),
+}
+
+#[derive(Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawTolerance {
+    position: Option<f64>,
+    #[serde(default, deserialize_with = "exact_opt")]
+    position_box: Option<[f64; 3]>,
+    orientation: Option<f64>,
+    free_axis: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -339,6 +364,9 @@ struct RawOptions {
     time_budget_ms: Option<f64>,
     seed: Option<u64>,
     self_collision: Option<bool>,
+    tolerance: Option<RawTolerance>,
+    prefer: Option<String>,
+    clearance_slack: Option<f64>,
 }
 
 impl RawScene {
@@ -363,6 +391,12 @@ impl RawScene {
             .iter()
             .enumerate()
             .map(|(i, g)| g.check(ctx, &format!("goals[{i}]"), chain.kind))
+            .collect::<Result<Vec<_>>>()?;
+        let queries = self
+            .goals
+            .iter()
+            .enumerate()
+            .map(|(i, g)| g.query(ctx, &format!("goals[{i}]"), chain.dof()))
             .collect::<Result<Vec<_>>>()?;
         let random_goals = match self.random_goals {
             None => None,
@@ -390,6 +424,7 @@ impl RawScene {
             chain,
             obstacles,
             goals,
+            queries,
             random_goals,
             options,
         })
@@ -596,7 +631,7 @@ impl RawGoal {
             };
             ctx.field(format!("{at}.{f}"), format!("not for {robot}: use {want}"))
         };
-        let arm_orientation = "`quaternion` or `rpy`";
+        let arm_orientation = "`quaternion`, `rpy` or `direction`";
         let goal = match (given.first().copied(), kind) {
             (None, _) => Goal::Position(position),
             (Some("heading"), ChainKind::Planar) => {
@@ -606,7 +641,7 @@ impl RawGoal {
                     UnitQuaternion::from_axis_angle(&Vector3::z_axis(), h),
                 ))
             }
-            (Some("direction"), ChainKind::Spherical) => Goal::Aim {
+            (Some("direction"), ChainKind::Spherical | ChainKind::Arm) => Goal::Aim {
                 position,
                 direction: ctx.unit3(
                     format!("{at}.direction"),
@@ -627,6 +662,117 @@ impl RawGoal {
             (Some(f), ChainKind::Arm) => return Err(wrong(f, arm_orientation)),
         };
         Ok(goal)
+    }
+}
+
+impl RawGoal {
+    /// What the goal asks beyond its pose.
+    fn query(&self, ctx: &Ctx, at: &str, dof: usize) -> Result<GoalQuery> {
+        let per_joint = |field: &str, v: &[f64], one: bool| -> Result<Vec<f64>> {
+            if v.len() != dof && !(one && v.len() == 1) {
+                return Err(ctx.field(
+                    format!("{at}.{field}"),
+                    format!("{} values given, the robot has {dof} joints", v.len()),
+                ));
+            }
+            v.iter()
+                .enumerate()
+                .map(|(k, &x)| ctx.finite(format!("{at}.{field}[{k}]"), x))
+                .collect()
+        };
+        let reference = match &self.reference {
+            Some(r) => Some(per_joint("reference", r, false)?),
+            None => None,
+        };
+        let consistency = match &self.consistency {
+            Some(OneOrMany::One(d)) => Some(vec![ctx.positive(format!("{at}.consistency"), *d)?]),
+            Some(OneOrMany::Many(v)) => {
+                let v = per_joint("consistency", v, true)?;
+                for (k, &d) in v.iter().enumerate() {
+                    ctx.positive(format!("{at}.consistency[{k}]"), d)?;
+                }
+                Some(v)
+            }
+            None => None,
+        };
+        let solutions = match self.solutions {
+            Some(k) if k < 1 => {
+                return Err(ctx.field(
+                    format!("{at}.solutions"),
+                    format!("must be at least 1, got {k}"),
+                ));
+            }
+            Some(k) => k as usize,
+            None => 1,
+        };
+        let min_separation = match self.min_separation {
+            Some(d) if !(d.is_finite() && d >= 0.0) => {
+                return Err(ctx.field(
+                    format!("{at}.min_separation"),
+                    format!("must be a finite number ≥ 0, got {d}"),
+                ));
+            }
+            Some(d) => d,
+            None => GoalQuery::default().min_separation,
+        };
+        Ok(GoalQuery {
+            tolerance: match &self.tolerance {
+                Some(t) => Some(t.check(ctx, &format!("{at}.tolerance"))?),
+                None => None,
+            },
+            prefer: prefer(ctx, &format!("{at}.prefer"), self.prefer.as_deref())?,
+            reference,
+            consistency,
+            solutions,
+            min_separation,
+        })
+    }
+}
+
+fn prefer(ctx: &Ctx, at: &str, name: Option<&str>) -> Result<Option<Prefer>> {
+    name.map(|n| {
+        Prefer::from_name(n).map_err(|_| {
+            ctx.field(
+                at,
+                format!("{n:?} is not one of \"fast\", \"nearest\", \"clearance\""),
+            )
+        })
+    })
+    .transpose()
+}
+
+impl RawTolerance {
+    fn check(&self, ctx: &Ctx, at: &str) -> Result<Tolerance> {
+        let d = Tolerance::default();
+        let position = match (self.position, self.position_box) {
+            (Some(_), Some(_)) => {
+                return Err(ctx.field(at, "both `position` and `position_box` given: give one"));
+            }
+            (Some(r), None) => PositionTolerance::Ball(ctx.length(format!("{at}.position"), r)?),
+            (None, Some(b)) => {
+                for (k, &x) in b.iter().enumerate() {
+                    ctx.length(format!("{at}.position_box[{k}]"), x)?;
+                }
+                PositionTolerance::Box(b)
+            }
+            (None, None) => d.position,
+        };
+        let orientation = match (self.orientation, self.free_axis) {
+            (Some(_), Some(_)) => {
+                return Err(ctx.field(at, "both `orientation` and `free_axis` given: give one"));
+            }
+            (Some(a), None) => {
+                OrientationTolerance::Angle(ctx.positive(format!("{at}.orientation"), a)?)
+            }
+            (None, Some(w)) => OrientationTolerance::FreeAxis {
+                within: ctx.positive(format!("{at}.free_axis"), w)?,
+            },
+            (None, None) => d.orientation,
+        };
+        Ok(Tolerance {
+            position,
+            orientation,
+        })
     }
 }
 
@@ -660,10 +806,26 @@ impl RawOptions {
             Some(t) => ctx.positive("options.time_budget_ms", t)?,
             None => d.time_budget_ms,
         };
+        let clearance_slack = match self.clearance_slack {
+            Some(c) if !(c.is_finite() && (0.0..=MAX_LENGTH).contains(&c)) => {
+                return Err(ctx.field(
+                    "options.clearance_slack",
+                    format!("must be zero or positive and at most {MAX_LENGTH} m, got {c}"),
+                ));
+            }
+            Some(c) => c,
+            None => d.clearance_slack,
+        };
         Ok(SceneOptions {
             margin,
             attempts,
             time_budget_ms,
+            tolerance: match &self.tolerance {
+                Some(t) => t.check(ctx, "options.tolerance")?,
+                None => d.tolerance,
+            },
+            prefer: prefer(ctx, "options.prefer", self.prefer.as_deref())?.unwrap_or(d.prefer),
+            clearance_slack,
             seed: self.seed.unwrap_or(d.seed),
             self_collision: self.self_collision.unwrap_or(d.self_collision),
         })

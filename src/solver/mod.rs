@@ -365,16 +365,21 @@ impl Solver {
         self.setup.graph(kind, !self.setup.spheres.is_empty())
     }
 
-    /// Builds the graphs for goals of `goal`'s kind, and with restarts the
-    /// start pool, now rather than on the first solve (so that a timed solve
-    /// does not include them).
-    pub fn prepare(&self, goal: &Goal) {
-        let kind = GoalKind::of(goal);
+    /// Builds the one-time setup for goals of `goal`'s kind now: its
+    /// graphs, and with restarts the start pool (shared by the solver's
+    /// clones). A solve does it itself where it has not been done, outside
+    /// its clock and budget, and reports the time in
+    /// [`Solution::setup_time`]. Returns the time spent here (zero where
+    /// everything was built already).
+    pub fn prepare(&self, goal: &Goal) -> std::time::Duration {
+        let t0 = Instant::now();
+        let kind = GoalKind::of(&self.options.tolerance.solved_goal(goal));
         self.setup.graph(kind, false);
         self.setup.graph(kind, true);
         if self.options.max_attempts > 1 {
             self.setup.pool();
         }
+        t0.elapsed()
     }
 
     /// Names a clearance: `link ↔ obstacle i` or `link ↔ link`.
@@ -495,6 +500,8 @@ impl Solver {
         warm: bool,
         many: Option<(usize, f64)>,
     ) -> Vec<Solution> {
+        // One-time setup is timed apart, outside the budget.
+        let setup_time = self.prepare(asked);
         let t0 = Instant::now();
         let setup = Arc::clone(&self.setup);
         let chain = &setup.chain;
@@ -526,6 +533,7 @@ impl Solver {
             sol.status = Status::Unreachable { excess };
             (sol.position_error, sol.orientation_error) = (f64::NAN, f64::NAN);
             sol.time = t0.elapsed();
+            sol.setup_time = setup_time;
             return vec![sol];
         }
         let prefer = self.options.prefer;
@@ -555,7 +563,6 @@ impl Solver {
             }
             best = Some((a, self.q.clone()));
         }
-        let mut approximate_stop = false;
         while found.len() < wanted && attempts < self.options.max_attempts {
             if warm_win && wanted == 1 {
                 break;
@@ -609,18 +616,19 @@ impl Solver {
             if best.as_ref().is_none_or(|(b, _)| a.key() < b.key()) {
                 best = Some((a, self.q.clone()));
             }
-            approximate_stop = found.is_empty() && k > 0 && imprecise.0 >= k;
-            if approximate_stop || self.options.time_budget.is_some_and(|b| t0.elapsed() >= b) {
+            let approximate = found.is_empty() && k > 0 && imprecise.0 >= k;
+            if approximate || self.options.time_budget.is_some_and(|b| t0.elapsed() >= b) {
                 break;
             }
         }
-        let _ = approximate_stop;
+        let time = t0.elapsed();
         let stats = |s: &mut Solution| {
             s.attempts = attempts;
             s.iterations = iterations;
             s.inner_iterations = inner;
             s.warm = warm_win && attempts == 0;
-            s.time = t0.elapsed();
+            s.time = time;
+            s.setup_time = setup_time;
         };
         if found.is_empty() {
             let (a, q) = best.expect("at least one attempt");
@@ -706,8 +714,7 @@ impl Solver {
         let mut a = a;
         let mut travel = self.travel(&self.q, reference);
         let mut step = 1.0;
-        let kept = self.q.clone();
-        let mut at = kept.clone();
+        let mut at = self.q.clone();
         for _ in 0..SLIDE_STEPS {
             if travel < 1e-9 || step < 1.0 / 64.0 {
                 break;
@@ -841,6 +848,7 @@ impl Solver {
             polish: None,
             warm: false,
             time: std::time::Duration::ZERO,
+            setup_time: std::time::Duration::ZERO,
             seed: self.options.seed,
         }
     }

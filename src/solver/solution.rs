@@ -145,8 +145,13 @@ pub struct Solution {
     pub polish: Option<PolishReport>,
     /// Whether the answer came from polishing the start alone (warm start).
     pub warm: bool,
-    /// Wall-clock time of the whole solve.
+    /// Wall-clock time of the whole solve, one-time setup excluded.
     pub time: Duration,
+    /// One-time setup this solve did first, outside its clock and budget:
+    /// the graphs for the goal's kind and the start pool, where
+    /// [`Solver::prepare`](super::Solver::prepare) had not built them (zero
+    /// otherwise).
+    pub setup_time: Duration,
     /// Seed of the random restarts.
     pub seed: u64,
 }
@@ -165,7 +170,7 @@ impl Serialize for Solution {
     /// `roll` (free tool axis only), `travel`, `within_limits`, `failed`,
     /// `min_clearance`, `recovery_residual`, `attempts`, `rejections`,
     /// `iterations`, `inner_iterations`, `cost`, `polish_steps`, `warm`,
-    /// `time_ms`, `seed`.
+    /// `time_ms`, `setup_ms`, `seed`.
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         #[derive(Serialize)]
         struct Json<'a> {
@@ -189,6 +194,7 @@ impl Serialize for Solution {
             polish_steps: Option<usize>,
             warm: bool,
             time_ms: f64,
+            setup_ms: f64,
             seed: u64,
         }
         let finite = |x: f64| x.is_finite().then_some(x);
@@ -215,6 +221,7 @@ impl Serialize for Solution {
             polish_steps: self.polish.map(|p| p.steps),
             warm: self.warm,
             time_ms: self.time.as_secs_f64() * 1e3,
+            setup_ms: self.setup_time.as_secs_f64() * 1e3,
             seed: self.seed,
         }
         .serialize(s)

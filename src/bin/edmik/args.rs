@@ -7,7 +7,7 @@ use clap::{Parser, Subcommand};
 use edmik::eval;
 use edmik::nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
 use edmik::solver::Anchors;
-use edmik::{Chain, Config, Continuation, Goal, Options};
+use edmik::{Chain, Config, Continuation, Goal, Options, OrientationTolerance, PositionTolerance};
 
 #[derive(Parser)]
 #[command(
@@ -174,6 +174,7 @@ impl PipelineArgs {
         eval::Overrides {
             max_attempts: self.attempts,
             time_budget: self.time_budget_ms.map(|b| (!b.is_zero()).then_some(b)),
+            ..eval::Overrides::default()
         }
     }
 }
@@ -215,11 +216,92 @@ pub(crate) struct SolveArgs {
     /// Folder of the URDFs named by a reference file.
     #[arg(long)]
     pub(crate) robots: Option<PathBuf>,
+    /// Up to K valid answers a goal, pairwise at least --min-separation
+    /// apart in joint space (distinct branches and turns).
+    #[arg(long, value_name = "K", value_parser = at_least_one)]
+    pub(crate) solutions: Option<usize>,
+    /// Least joint-space distance between the answers of --solutions,
+    /// radians.
+    #[arg(long, value_parser = non_negative)]
+    pub(crate) min_separation: Option<f64>,
+    /// The configuration `nearest` measures joint travel from, and the
+    /// consistency limits are centred on (one angle per joint, comma-separated;
+    /// default: the start).
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    pub(crate) reference: Option<Vec<f64>>,
+    /// Consistency limits: every joint within ±DELTA radians of the
+    /// reference (one value, or one per joint).
+    #[arg(long, value_delimiter = ',', value_name = "DELTA")]
+    pub(crate) consistency: Option<Vec<f64>>,
+    #[command(flatten)]
+    pub(crate) query: QueryArgs,
     #[command(flatten)]
     pub(crate) pipeline: PipelineArgs,
     /// Print JSON.
     #[arg(long)]
     pub(crate) json: bool,
+}
+
+/// What every goal asks: tolerance, preference, clearance slack (over a
+/// scene's options and goals).
+#[derive(clap::Args)]
+pub(crate) struct QueryArgs {
+    /// Position tolerance: a ball of this radius, metres (default 1e-6).
+    #[arg(long, value_parser = positive, conflicts_with = "position_box")]
+    pub(crate) position_tolerance: Option<f64>,
+    /// Position tolerance: a box of these half-widths x,y,z along the goal
+    /// frame's axes, metres.
+    #[arg(long, value_delimiter = ',', num_args = 3)]
+    pub(crate) position_box: Option<Vec<f64>>,
+    /// Orientation tolerance: the largest rotation from the goal, radians
+    /// (default 1e-6).
+    #[arg(long, value_parser = positive, conflicts_with = "free_axis")]
+    pub(crate) orientation_tolerance: Option<f64>,
+    /// Rotation about the tool's z axis free; the axis within this many
+    /// radians of the goal's.
+    #[arg(long, value_parser = positive, value_name = "WITHIN")]
+    pub(crate) free_axis: Option<f64>,
+    /// Which valid answer to return: `fast` (the first), `nearest` (least
+    /// joint travel from the reference), `clearance` (most clearance among
+    /// those found within the budget).
+    #[arg(long, value_parser = prefer)]
+    pub(crate) prefer: Option<edmik::Prefer>,
+    /// Clearance beyond the margin that polish aims for, metres (default
+    /// 1e-4).
+    #[arg(long, value_parser = non_negative)]
+    pub(crate) clearance_slack: Option<f64>,
+}
+
+impl QueryArgs {
+    /// `overrides` with what these switches set. An error for a box with a
+    /// non-positive half-width.
+    pub(crate) fn fill(&self, mut o: eval::Overrides) -> edmik::Result<eval::Overrides> {
+        if let Some(r) = self.position_tolerance {
+            o.position_tolerance = Some(PositionTolerance::Ball(r));
+        }
+        if let Some(b) = &self.position_box {
+            if b.len() != 3 || b.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
+                return Err(edmik::Error::Invalid(format!(
+                    "--position-box takes 3 comma-separated numbers > 0, got {b:?}"
+                )));
+            }
+            o.position_tolerance = Some(PositionTolerance::Box([b[0], b[1], b[2]]));
+        }
+        if let Some(a) = self.orientation_tolerance {
+            o.orientation_tolerance = Some(OrientationTolerance::Angle(a));
+        }
+        if let Some(w) = self.free_axis {
+            o.orientation_tolerance = Some(OrientationTolerance::FreeAxis { within: w });
+        }
+        o.prefer = self.prefer.or(o.prefer);
+        o.clearance_slack = self.clearance_slack.or(o.clearance_slack);
+        Ok(o)
+    }
+}
+
+/// `fast`, `nearest` or `clearance`, for `--prefer`.
+pub(crate) fn prefer(text: &str) -> Result<edmik::Prefer, String> {
+    edmik::Prefer::from_name(text).map_err(|e| e.to_string())
 }
 
 #[derive(clap::Args)]
@@ -254,6 +336,8 @@ pub(crate) struct BatchArgs {
     /// Skip the per-step comparison (EDM only, EDM + polish, default).
     #[arg(long)]
     pub(crate) no_ablation: bool,
+    #[command(flatten)]
+    pub(crate) query: QueryArgs,
     #[command(flatten)]
     pub(crate) pipeline: PipelineArgs,
     /// Print JSON.

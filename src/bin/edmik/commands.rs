@@ -147,18 +147,82 @@ pub(crate) fn solve(a: SolveArgs) -> edmik::Result<ExitCode> {
     };
     let goal = args::goal_from_args(&chain, &a)?;
     let (config, options) = a.pipeline.pipeline();
+    let overrides = a.query.fill(a.pipeline.overrides())?;
     let mut solver = Solver::new(chain, config)?;
-    solver.set_options(options)?;
-    let sol = solver.solve(&goal);
-    let code = exit_for(std::slice::from_ref(&sol));
+    let query = cli_query(&a, eval::GoalQuery::default());
+    solver.set_options(overrides.apply(query.options(&options)))?;
+    let setup = solver.prepare(&goal);
+    let start = solver.start_for(&goal);
+    let sols = answers(&mut solver, &goal, &start, &query)?;
+    let code = exit_for(&sols[..1]);
     if a.json {
         print::json(&print::Goals {
-            goals: vec![GoalAnswer::new(&solver, sol)],
+            goals: vec![answer_json(&solver, sols)],
         });
     } else {
-        print::solution(&solver, "goal 0", &sol);
+        outln!("setup {:.3} ms (graphs, start pool)", setup.as_secs_f64() * 1e3);
+        print_answers(&solver, "goal 0", &sols);
     }
     Ok(code)
+}
+
+/// `query` with what the command line sets in place of it.
+fn cli_query(a: &SolveArgs, mut query: eval::GoalQuery) -> eval::GoalQuery {
+    if a.reference.is_some() {
+        query.reference.clone_from(&a.reference);
+    }
+    if a.consistency.is_some() {
+        query.consistency.clone_from(&a.consistency);
+    }
+    if let Some(k) = a.solutions {
+        query.solutions = k;
+    }
+    if let Some(d) = a.min_separation {
+        query.min_separation = d;
+    }
+    query
+}
+
+/// The answers to `goal` from `start`: one, or with several solutions asked
+/// for, up to that many ([`Solver::solve_many`]).
+fn answers(
+    solver: &mut Solver,
+    goal: &Goal,
+    start: &[f64],
+    query: &eval::GoalQuery,
+) -> edmik::Result<Vec<Solution>> {
+    if query.solutions > 1 {
+        solver.solve_many(goal, start, query.solutions, query.min_separation)
+    } else {
+        Ok(vec![solver.solve_from(goal, start)?])
+    }
+}
+
+/// The JSON of a goal's answers: the first's fields, and with several all
+/// of them under `solutions`.
+fn answer_json(solver: &Solver, sols: Vec<Solution>) -> GoalAnswer {
+    let several = sols.len() > 1;
+    let all: Vec<GoalAnswer> = sols
+        .iter()
+        .map(|s| GoalAnswer::new(solver, s.clone()))
+        .collect();
+    let mut first = GoalAnswer::new(solver, sols.into_iter().next().expect("an answer"));
+    if several {
+        first.solutions = all;
+    }
+    first
+}
+
+/// Prints a goal's answers, numbered where there are several.
+fn print_answers(solver: &Solver, label: &str, sols: &[Solution]) {
+    if sols.len() == 1 {
+        print::solution(solver, label, &sols[0]);
+        return;
+    }
+    outln!("{label}: {} solutions", sols.len());
+    for (k, sol) in sols.iter().enumerate() {
+        print::solution(solver, &format!("{label} solution {k}"), sol);
+    }
 }
 
 /// 0 when every goal is solved, else 1.
@@ -187,11 +251,20 @@ fn solve_scenes(path: &Path, a: &SolveArgs) -> edmik::Result<ExitCode> {
             });
         }
         let (config, options) = a.pipeline.pipeline();
-        let (config, options) =
-            eval::scene_pipeline(scene, (&config, &options), &a.pipeline.overrides());
+        let overrides = a.query.fill(a.pipeline.overrides())?;
+        let (config, options) = eval::scene_pipeline(scene, (&config, &options), &overrides);
         let mut solver = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, config)?;
-        solver.set_options(options)?;
+        solver.set_options(options.clone())?;
         let mut warnings = solver.warnings().to_vec();
+        // One-time setup before the first goal's clock starts, timed apart.
+        let setup = match (scene.goals.first(), scene.random_goals) {
+            (Some(g), _) => solver.prepare(g),
+            (None, Some(_)) => solver.prepare(&Goal::reached_in_full(
+                &scene.chain,
+                &scene.chain.neutral(),
+            )),
+            (None, None) => std::time::Duration::ZERO,
+        };
         // Random goals are drawn one at a time as they are solved: memory
         // does not grow with their number.
         let mut draws = None;
@@ -207,12 +280,13 @@ fn solve_scenes(path: &Path, a: &SolveArgs) -> edmik::Result<ExitCode> {
             _ => scene.goals.len(),
         };
         match json.as_mut() {
-            Some(j) => j.scene(&scene.name, &scene.chain.name),
+            Some(j) => j.scene(&scene.name, &scene.chain.name, setup),
             None => {
                 outln!(
-                    "scene {} ({}): {asked} goal(s)",
+                    "scene {} ({}): {asked} goal(s); setup {:.3} ms (graphs, start pool)",
                     scene.name,
-                    scene.chain.name
+                    scene.chain.name,
+                    setup.as_secs_f64() * 1e3
                 );
                 for w in &warnings {
                     outln!("  warning: {w}");
@@ -224,18 +298,25 @@ fn solve_scenes(path: &Path, a: &SolveArgs) -> edmik::Result<ExitCode> {
         let mut made = 0;
         for (i, goal) in goals {
             made += 1;
-            solver.set_seed(eval::goal_seed(base_seed, i));
-            let sol = match (&previous, a.warm_start) {
-                (Some(p), true) => solver.track(&goal, p)?,
-                _ => solver.solve(&goal),
+            // The goal's own query, then the command line's over it.
+            let query = cli_query(a, scene.query(i));
+            let mut goal_options = overrides.apply(query.options(&options));
+            goal_options.seed = eval::goal_seed(base_seed, i);
+            solver.set_options(goal_options)?;
+            let sols = match (&previous, a.warm_start) {
+                (Some(p), true) if query.solutions == 1 => vec![solver.track(&goal, p)?],
+                _ => {
+                    let start = solver.start_for(&goal);
+                    answers(&mut solver, &goal, &start, &query)?
+                }
             };
-            solved &= sol.status == Status::Solved;
-            if sol.status == Status::Solved {
-                previous = Some(sol.q.clone());
+            solved &= sols[0].status == Status::Solved;
+            if sols[0].status == Status::Solved {
+                previous = Some(sols[0].q.clone());
             }
             match json.as_mut() {
-                Some(j) => j.goal(&GoalAnswer::new(&solver, sol)),
-                None => print::solution(&solver, &format!("  goal {i}"), &sol),
+                Some(j) => j.goal(&answer_json(&solver, sols)),
+                None => print_answers(&solver, &format!("  goal {i}"), &sols),
             }
         }
         if let Some(d) = &draws {

@@ -30,12 +30,13 @@ impl SceneStream {
     }
 
     /// Opens a scene's object.
-    pub(crate) fn scene(&mut self, scene: &str, robot: &str) {
+    pub(crate) fn scene(&mut self, scene: &str, robot: &str, setup: std::time::Duration) {
         let sep = if self.scenes > 0 { "," } else { "" };
         write(format_args!(
-            "{sep}{{\"scene\":{},\"robot\":{},\"goals\":[",
+            "{sep}{{\"scene\":{},\"robot\":{},\"setup_ms\":{},\"goals\":[",
             to_json(&scene),
-            to_json(&robot)
+            to_json(&robot),
+            setup.as_secs_f64() * 1e3
         ));
         self.scenes += 1;
         self.goals = 0;
