@@ -443,3 +443,68 @@ fn check_first_attempts(row: &serde_json::Value) {
         "{row}"
     );
 }
+
+#[test]
+fn solve_answers_several_solutions_a_free_axis_and_nearest_in_json() {
+    let ur10 = common::robots().join("ur10.urdf");
+    let ur10 = ur10.to_str().unwrap();
+    let base = [
+        "solve",
+        "--urdf",
+        ur10,
+        "--base",
+        "world",
+        "--tip",
+        "tool0",
+        "--position",
+        "0.6,0.2,0.4",
+        "--rpy",
+        "3.1,0.2,0.5",
+        "--time-budget-ms",
+        "0",
+        "--json",
+    ];
+    let run = |extra: &[&str]| {
+        let args: Vec<&str> = base.iter().chain(extra).copied().collect();
+        let (code, out, err) = edmik(&args);
+        assert_eq!(code, 0, "{err}");
+        let v = json(&out);
+        v["goals"][0].clone()
+    };
+    let g = run(&["--solutions", "8", "--min-separation", "0.05"]);
+    assert_eq!(g["status"], "solved");
+    let sols = g["solutions"].as_array().unwrap();
+    assert!(sols.len() >= 4 && sols.len() <= 8, "{g}");
+    for s in sols {
+        assert_eq!(s["status"], "solved");
+        assert!(s["position_error"].as_f64().unwrap() <= 1e-6);
+        assert!(s["travel"].as_f64().is_some());
+    }
+    assert!(g["setup_ms"].as_f64().is_some(), "{g}");
+    // A free tool axis reports the roll; one answer has no `solutions`.
+    let g = run(&["--free-axis", "1e-6"]);
+    assert_eq!(g["status"], "solved");
+    assert!(g["roll"].as_f64().is_some(), "{g}");
+    assert!(g.get("solutions").is_none());
+    // Nearest to a reference travels no farther than the fast answer.
+    let reference = ["--reference", "0.3,-1.2,1.4,-1.7,-1.6,0.2"];
+    let fast = run(&reference);
+    let near = run(&[reference[0], reference[1], "--prefer", "nearest"]);
+    assert!(near["travel"].as_f64().unwrap() <= fast["travel"].as_f64().unwrap() + 1e-9);
+    // A bad preference is a clear error.
+    let (code, _, err) = edmik(&[
+        base[0],
+        base[1],
+        ur10,
+        "--base",
+        "world",
+        "--tip",
+        "tool0",
+        "--position",
+        "0.6,0.2,0.4",
+        "--prefer",
+        "closest",
+    ]);
+    assert_ne!(code, 0);
+    assert!(err.contains("closest"), "{err}");
+}

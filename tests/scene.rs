@@ -422,8 +422,59 @@ fn bad_values_name_their_field() {
             &["goals[0].heading", "not for a URDF arm"],
         ),
         (
-            "[[goals]]\nposition = [1, 0, 0]\ndirection = [0, 0, 1]\n",
-            &["goals[0].direction"],
+            "[[goals]]\nposition = [1, 0, 0]\ndirection = [0, 0, 0]\n",
+            &["goals[0].direction", "non-zero"],
+        ),
+        (
+            "[[goals]]\nposition = [1, 0, 0]\ntolerance = { position = 0.1, position_box = [1, 1, 1] }\n",
+            &["goals[0].tolerance", "both `position` and `position_box`"],
+        ),
+        (
+            "[[goals]]\nposition = [1, 0, 0]\ntolerance = { orientation = 0.1, free_axis = 0.1 }\n",
+            &["goals[0].tolerance", "both `orientation` and `free_axis`"],
+        ),
+        (
+            "[[goals]]\nposition = [1, 0, 0]\ntolerance = { position = -1 }\n",
+            &["goals[0].tolerance.position", "positive"],
+        ),
+        (
+            "[[goals]]\nposition = [1, 0, 0]\ntolerance = { roll = 1 }\n",
+            &["goals[0].tolerance", "roll"],
+        ),
+        (
+            "[[goals]]\nposition = [1, 0, 0]\nprefer = \"closest\"\n",
+            &["goals[0].prefer", "\"closest\" is not one of"],
+        ),
+        (
+            "[[goals]]\nposition = [1, 0, 0]\nreference = [0, 0, 0]\n",
+            &[
+                "goals[0].reference",
+                "3 values given, the robot has 6 joints",
+            ],
+        ),
+        (
+            "[[goals]]\nposition = [1, 0, 0]\nconsistency = [0.1, 0.2]\n",
+            &["goals[0].consistency", "2 values given"],
+        ),
+        (
+            "[[goals]]\nposition = [1, 0, 0]\nconsistency = -0.1\n",
+            &["goals[0].consistency", "positive"],
+        ),
+        (
+            "[[goals]]\nposition = [1, 0, 0]\nsolutions = 0\n",
+            &["goals[0].solutions", "at least 1"],
+        ),
+        (
+            "[[goals]]\nposition = [1, 0, 0]\nmin_separation = -1\n",
+            &["goals[0].min_separation"],
+        ),
+        (
+            "[options]\nprefer = \"slow\"\n",
+            &["options.prefer", "\"slow\""],
+        ),
+        (
+            "[options]\nclearance_slack = -1\n",
+            &["options.clearance_slack"],
         ),
         ("[[goals]]\nquaternion = [0, 0, 0, 1]\n", &["position"]),
         (
@@ -569,7 +620,8 @@ fn goals_and_obstacles_read_as_written() {
             attempts: 7,
             time_budget_ms: 2.5,
             seed: 9,
-            self_collision: true
+            self_collision: true,
+            ..SceneOptions::default()
         }
     );
     assert_eq!(
@@ -1039,4 +1091,63 @@ fn covering_spheres_contain_the_capsule() {
         s.covering_spheres(0.1),
         vec![(Point3::new(1.0, 2.0, 3.0), 0.5)]
     );
+}
+
+#[test]
+fn goal_queries_are_read_with_their_defaults() {
+    let text = r#"
+[robot]
+urdf = "robots/ur10.urdf"
+base = "world"
+tip = "tool0"
+[options]
+prefer = "clearance"
+clearance_slack = 0.001
+tolerance = { position = 1e-4 }
+[[goals]]
+position = [0.6, 0.2, 0.4]
+direction = [0, 0, -1]
+[[goals]]
+position = [0.6, 0.2, 0.4]
+rpy = [3.14, 0, 0]
+tolerance = { position_box = [0.01, 0.01, 0.002], free_axis = 0.01 }
+prefer = "nearest"
+reference = [0, -1, 1, 0, 1, 0]
+consistency = 0.5
+solutions = 4
+min_separation = 0.3
+"#;
+    let s = Scene::from_str_as(text, SceneFormat::Toml, "q.toml", &scenes_dir()).unwrap();
+    assert!(
+        matches!(s.goals[0], Goal::Aim { .. }),
+        "direction goals for arms"
+    );
+    assert_eq!(s.options.prefer, edmik::Prefer::Clearance);
+    assert_eq!(s.options.clearance_slack, 0.001);
+    assert_eq!(
+        s.options.tolerance.position,
+        edmik::PositionTolerance::Ball(1e-4)
+    );
+    assert_eq!(s.query(0), edmik::scene::GoalQuery::default());
+    let q = s.query(1);
+    assert_eq!(
+        q.tolerance.unwrap().position,
+        edmik::PositionTolerance::Box([0.01, 0.01, 0.002])
+    );
+    assert_eq!(
+        q.tolerance.unwrap().orientation,
+        edmik::OrientationTolerance::FreeAxis { within: 0.01 }
+    );
+    assert_eq!(q.prefer, Some(edmik::Prefer::Nearest));
+    assert_eq!(
+        q.reference.as_deref(),
+        Some(&[0.0, -1.0, 1.0, 0.0, 1.0, 0.0][..])
+    );
+    assert_eq!(q.consistency, Some(vec![0.5]));
+    assert_eq!((q.solutions, q.min_separation), (4, 0.3));
+    // The goal's query over the scene's options.
+    let o = q.options(&s.options.options(edmik::Options::default()));
+    assert_eq!(o.prefer, edmik::Prefer::Nearest);
+    assert_eq!(o.clearance_slack, 0.001);
+    assert_eq!(o.consistency, Some(vec![0.5]));
 }

@@ -192,6 +192,9 @@ pub struct Tuning {
     /// start, then from the pool's entries nearest the reference) before the
     /// nearest of them is returned. Default 3.
     pub nearest_answers: usize,
+    /// With [`Prefer::Nearest`], most polishes spent sliding each answer of a
+    /// redundant chain towards the reference. Default 8.
+    pub nearest_slide_steps: usize,
     /// Most random draws spent filling the start pool. Default 20,000.
     pub start_pool_draws: usize,
 }
@@ -222,6 +225,7 @@ impl Default for Tuning {
             limit_tolerance: 1e-9,
             imprecise_attempts: 0,
             nearest_answers: 3,
+            nearest_slide_steps: 8,
             start_pool_draws: 20_000,
         }
     }

@@ -70,6 +70,15 @@ pub(crate) struct Setup {
     flips: Vec<usize>,
 }
 
+/// The valid answers a search found: distinct ones, and those that differ
+/// from one of them only by whole turns of joints (offered after the
+/// distinct ones by [`Solver::solve_many`]).
+#[derive(Default)]
+struct Found {
+    answers: Vec<(Attempt, Vec<f64>)>,
+    turns: Vec<(Attempt, Vec<f64>)>,
+}
+
 /// Which graph an attempt uses: the solver's shared one, or one built for
 /// the solve's consistency limits.
 enum GraphRef {
@@ -77,24 +86,28 @@ enum GraphRef {
     Window(Arc<Graph>),
 }
 
-/// Most polishes spent sliding an answer towards the reference
-/// ([`Prefer::Nearest`]).
-const SLIDE_STEPS: usize = 8;
+/// Least wrapped joint-space distance (radians) of a pool start from every
+/// answer found, for [`Solver::solve_many`].
+const POOL_SPREAD: f64 = 1.0;
 
 /// Most flippable joints whose flips, alone and combined, are tried on an
 /// answer in collision.
 const MAX_FLIPS: usize = 3;
 
 impl Setup {
-    /// The graph for goals of `kind`, with the obstacle bounds or without.
-    fn graph(&self, kind: GoalKind, obstacles: bool) -> &Graph {
-        let slot = match kind {
+    /// The index of `kind`'s graphs in [`Setup::graphs`].
+    fn slot(kind: GoalKind) -> usize {
+        match kind {
             GoalKind::Pose => 0,
             GoalKind::Position => 1,
             GoalKind::Aim => 2,
-        };
+        }
+    }
+
+    /// The graph for goals of `kind`, with the obstacle bounds or without.
+    fn graph(&self, kind: GoalKind, obstacles: bool) -> &Graph {
         let spheres: &[Sphere] = if obstacles { &self.spheres } else { &[] };
-        self.graphs[slot][obstacles as usize]
+        self.graphs[Setup::slot(kind)][obstacles as usize]
             .get_or_init(|| Graph::new(&self.chain, kind, spheres, &self.graph_settings))
     }
 
@@ -372,11 +385,16 @@ impl Solver {
     /// [`Solution::setup_time`]. Returns the time spent here (zero where
     /// everything was built already).
     pub fn prepare(&self, goal: &Goal) -> std::time::Duration {
-        let t0 = Instant::now();
         let kind = GoalKind::of(&self.options.tolerance.solved_goal(goal));
+        let pool = self.options.max_attempts > 1;
+        let slot = &self.setup.graphs[Setup::slot(kind)];
+        if slot.iter().all(|g| g.get().is_some()) && (!pool || self.setup.pool.get().is_some()) {
+            return std::time::Duration::ZERO;
+        }
+        let t0 = Instant::now();
         self.setup.graph(kind, false);
         self.setup.graph(kind, true);
-        if self.options.max_attempts > 1 {
+        if pool {
             self.setup.pool();
         }
         t0.elapsed()
@@ -547,7 +565,9 @@ impl Solver {
         self.rejections = 0;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut best: Option<(Attempt, Vec<f64>)> = None;
-        let mut found: Vec<(Attempt, Vec<f64>)> = Vec::new();
+        let mut found = Found::default();
+        // Pool entries used so far.
+        let mut pool_next = 0;
         let (mut iterations, mut inner) = (0, 0);
         let mut attempts = 0;
         // Alike approximate attempts, and the pose error of the first of them.
@@ -563,7 +583,7 @@ impl Solver {
             }
             best = Some((a, self.q.clone()));
         }
-        while found.len() < wanted && attempts < self.options.max_attempts {
+        while found.answers.len() < wanted && attempts < self.options.max_attempts {
             if warm_win && wanted == 1 {
                 break;
             }
@@ -574,7 +594,26 @@ impl Solver {
                 // Two restarts from the pool for every random one: the pool's
                 // nearest entries may all lie in one basin.
                 let k = attempts - 1;
-                if k % 3 == 2 || !self.pool_start(&setup, goal, k - k / 3) {
+                let mut pooled = false;
+                if k % 3 != 2 {
+                    // Several answers: skip entries near one found already
+                    // (up to whole turns), which would most likely end there.
+                    let near = (prefer == Prefer::Nearest && many.is_none())
+                        .then_some(reference.as_slice());
+                    while self.pool_start(&setup, goal, pool_next, near) {
+                        pool_next += 1;
+                        let near = many.is_some()
+                            && found
+                                .answers
+                                .iter()
+                                .any(|(_, q)| self.wrapped_distance(q, &self.q) < POOL_SPREAD);
+                        if !near {
+                            pooled = true;
+                            break;
+                        }
+                    }
+                }
+                if !pooled {
                     self.random_start(&setup, &mut rng);
                 }
                 self.clamp(chain);
@@ -616,7 +655,7 @@ impl Solver {
             if best.as_ref().is_none_or(|(b, _)| a.key() < b.key()) {
                 best = Some((a, self.q.clone()));
             }
-            let approximate = found.is_empty() && k > 0 && imprecise.0 >= k;
+            let approximate = found.answers.is_empty() && k > 0 && imprecise.0 >= k;
             if approximate || self.options.time_budget.is_some_and(|b| t0.elapsed() >= b) {
                 break;
             }
@@ -630,7 +669,7 @@ impl Solver {
             s.time = time;
             s.setup_time = setup_time;
         };
-        if found.is_empty() {
+        if found.answers.is_empty() {
             let (a, q) = best.expect("at least one attempt");
             let mut sol = self.answer(asked, goal, &reference, q, a.failures);
             let approximate = a.failures.pose_only()
@@ -651,6 +690,13 @@ impl Solver {
         // Nearest first, or the most clearance first; `fast` keeps the order
         // found (a stable sort: ties keep it too).
         let travel = |s: &(Attempt, Vec<f64>)| self.travel(&s.1, &reference);
+        let wanted_turns = wanted.saturating_sub(found.answers.len());
+        let found: Vec<(Attempt, Vec<f64>)> = if many.is_some() {
+            let turns = found.turns.into_iter().take(wanted_turns);
+            found.answers.into_iter().chain(turns).collect()
+        } else {
+            found.answers
+        };
         let mut order: Vec<usize> = (0..found.len()).collect();
         match prefer {
             Prefer::Fast => {}
@@ -677,9 +723,11 @@ impl Solver {
         out
     }
 
-    /// Keeps the valid answer `a` (in `self.q`) among `found`, for
-    /// [`Prefer::Nearest`] after sliding it towards the reference, unless it
-    /// lies within `separation` of one found before.
+    /// Keeps the valid answer `a` (in `self.q`), for [`Prefer::Nearest`]
+    /// after sliding it towards the reference, unless it lies within
+    /// `separation` of one found before: among `found.answers`, or where it
+    /// is that close to one only up to whole turns of its joints, among
+    /// `found.turns`.
     fn keep(
         &mut self,
         setup: &Setup,
@@ -687,18 +735,28 @@ impl Solver {
         a: &Attempt,
         reference: &[f64],
         separation: f64,
-        found: &mut Vec<(Attempt, Vec<f64>)>,
+        found: &mut Found,
     ) {
         let mut a = *a;
         if self.options.prefer == Prefer::Nearest {
             a = self.slide(setup, goal, a, reference);
         }
-        let near = found
-            .iter()
-            .any(|(_, q)| self.distance(q, &self.q) < separation.max(1e-9));
-        if !near {
-            found.push((a, self.q.clone()));
+        let sep = separation.max(1e-9);
+        let all = found.answers.iter().chain(&found.turns);
+        if all.clone().any(|(_, q)| self.distance(q, &self.q) < sep) {
+            return;
         }
+        let turn = separation > 0.0
+            && found
+                .answers
+                .iter()
+                .any(|(_, q)| self.wrapped_distance(q, &self.q) < sep);
+        let list = if turn {
+            &mut found.turns
+        } else {
+            &mut found.answers
+        };
+        list.push((a, self.q.clone()));
     }
 
     /// Slides the valid answer `a` (in `self.q`) of a redundant chain
@@ -706,7 +764,7 @@ impl Solver {
     /// reference, then polish back onto the goal (its least-norm correction
     /// undoes only the part of the move that leaves the solutions), kept
     /// while the answer stays valid and travels less; at most
-    /// [`SLIDE_STEPS`] polishes. The answer, in `self.q`, is returned.
+    /// [`Tuning::nearest_slide_steps`] polishes. The answer, in `self.q`, is returned.
     fn slide(&mut self, setup: &Setup, goal: &Goal, a: Attempt, reference: &[f64]) -> Attempt {
         if !redundant(&setup.chain, goal) || !setup.config.polish {
             return a;
@@ -715,7 +773,7 @@ impl Solver {
         let mut travel = self.travel(&self.q, reference);
         let mut step = 1.0;
         let mut at = self.q.clone();
-        for _ in 0..SLIDE_STEPS {
+        for _ in 0..setup.config.tuning.nearest_slide_steps {
             if travel < 1e-9 || step < 1.0 / 64.0 {
                 break;
             }
@@ -746,7 +804,7 @@ impl Solver {
         a: &Attempt,
         reference: &[f64],
         separation: f64,
-        found: &mut Vec<(Attempt, Vec<f64>)>,
+        found: &mut Found,
     ) {
         let flips = setup.chain.flippable();
         if flips.is_empty() || flips.len() > MAX_FLIPS {
@@ -866,8 +924,24 @@ impl Solver {
         self.distance(q, reference)
     }
 
+    /// [`Solver::distance`] with each difference taken up to whole turns,
+    /// into (−π, π].
+    fn wrapped_distance(&self, a: &[f64], b: &[f64]) -> f64 {
+        use std::f64::consts::{PI, TAU};
+        let w = self.options.joint_weights.as_deref();
+        a.iter()
+            .zip(b)
+            .enumerate()
+            .map(|(i, (x, y))| {
+                let d = (x - y + PI).rem_euclid(TAU) - PI;
+                w.map_or(1.0, |w| w[i]) * d * d
+            })
+            .sum::<f64>()
+            .sqrt()
+    }
+
     /// Weighted joint-space distance `√Σ wᵢ (aᵢ − bᵢ)²`.
-    fn distance(&self, a: &[f64], b: &[f64]) -> f64 {
+    pub(super) fn distance(&self, a: &[f64], b: &[f64]) -> f64 {
         let w = self.options.joint_weights.as_deref();
         a.iter()
             .zip(b)

@@ -126,26 +126,40 @@ impl Solver {
     /// A restart from the start pool into `self.q`: its `k`-th closest entry
     /// to `goal` (`k` from 0; the entries are ranked when `k` is 0). False
     /// once the pool is used up.
-    pub(super) fn pool_start(&mut self, setup: &Setup, goal: &Goal, k: usize) -> bool {
+    pub(super) fn pool_start(
+        &mut self,
+        setup: &Setup,
+        goal: &Goal,
+        k: usize,
+        reference: Option<&[f64]>,
+    ) -> bool {
         if setup.config.start_pool == 0 {
             return false;
         }
         let pool = setup.pool();
+        let n = setup.chain.dof();
         if k == 0 {
             self.pool_order.clear();
-            self.pool_order.extend(
-                pool.tips
-                    .iter()
-                    .enumerate()
-                    .map(|(i, tip)| (setup.closeness(goal, tip), i)),
-            );
+            // With a reference (`nearest`), joint travel from it counts too,
+            // at the closeness weight per radian.
+            let travel = |i: usize| {
+                reference.map_or(0.0, |r| {
+                    setup.closeness_weight * self.distance(&pool.q[i * n..(i + 1) * n], r)
+                })
+            };
+            let order: Vec<(f64, usize)> = pool
+                .tips
+                .iter()
+                .enumerate()
+                .map(|(i, tip)| (setup.closeness(goal, tip) + travel(i), i))
+                .collect();
+            self.pool_order.extend(order);
             // Ties keep the pool's order: deterministic.
             self.pool_order.sort_by(|a, b| a.0.total_cmp(&b.0));
         }
         let Some(&(_, i)) = self.pool_order.get(k) else {
             return false;
         };
-        let n = setup.chain.dof();
         self.q.copy_from_slice(&pool.q[i * n..(i + 1) * n]);
         true
     }

@@ -160,7 +160,10 @@ pub(crate) fn solve(a: SolveArgs) -> edmik::Result<ExitCode> {
             goals: vec![answer_json(&solver, sols)],
         });
     } else {
-        outln!("setup {:.3} ms (graphs, start pool)", setup.as_secs_f64() * 1e3);
+        outln!(
+            "setup {:.3} ms (graphs, start pool)",
+            setup.as_secs_f64() * 1e3
+        );
         print_answers(&solver, "goal 0", &sols);
     }
     Ok(code)
@@ -259,10 +262,9 @@ fn solve_scenes(path: &Path, a: &SolveArgs) -> edmik::Result<ExitCode> {
         // One-time setup before the first goal's clock starts, timed apart.
         let setup = match (scene.goals.first(), scene.random_goals) {
             (Some(g), _) => solver.prepare(g),
-            (None, Some(_)) => solver.prepare(&Goal::reached_in_full(
-                &scene.chain,
-                &scene.chain.neutral(),
-            )),
+            (None, Some(_)) => {
+                solver.prepare(&Goal::reached_in_full(&scene.chain, &scene.chain.neutral()))
+            }
             (None, None) => std::time::Duration::ZERO,
         };
         // Random goals are drawn one at a time as they are solved: memory
