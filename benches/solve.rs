@@ -1,14 +1,15 @@
 //! One solve of each table row (its protocol: one attempt from the zero
 //! configuration, 32 goals in turn), forward kinematics, graph building, the
 //! per-iteration cost of the Riemannian solver against the number of known
-//! distances (planar-10/100/1000), and a planner's warm start.
+//! distances (planar-10/100/1000), a planner's warm start, and the planner
+//! queries (several solutions, `nearest` against `fast`).
 //!
 //! `cargo bench --bench solve`; robots from the project's `scenes/robots/`.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use edmik::graph::{Graph, GraphSettings};
 use edmik::riemannian::{Cost, Linearization};
-use edmik::{Chain, Config, Goal, GoalKind, Options, Solver};
+use edmik::{Chain, Config, Goal, GoalKind, Options, Prefer, Solver};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
@@ -219,5 +220,66 @@ fn warm_start(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, solve_rows, kinematics, per_iteration, warm_start);
+/// The planner queries: the UR10's eight branches of a pose
+/// (`solve_many(goal, 8, 0.05)`), and a Panda goal from another
+/// configuration, `fast` against `nearest` to the current one; 64 goals in
+/// turn each, the library's defaults otherwise.
+fn queries(c: &mut Criterion) {
+    let ur10 = Chain::from_urdf_file("scenes/robots/ur10.urdf", "world", "ee_link").unwrap();
+    let poses = goals(&ur10, 64, 12);
+    let mut solver = Solver::new(ur10, Config::default()).expect("default config");
+    let mut i = 0;
+    c.bench_function("queries/ur10 solve_many 8", |b| {
+        b.iter(|| {
+            i = (i + 1) % poses.len();
+            let start = solver.start_for(&poses[i]);
+            black_box(
+                solver
+                    .solve_many(&poses[i], &start, 8, 0.05)
+                    .expect("k ≥ 1"),
+            )
+        })
+    });
+    let panda = Chain::from_urdf_file("scenes/robots/panda.urdf", "panda_link0", "panda_link8")
+        .expect("bundled URDF");
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let cases: Vec<(Vec<f64>, Goal)> = (0..64)
+        .map(|_| {
+            let current = panda.random_config(&mut rng);
+            (
+                current,
+                Goal::reached_in_full(&panda, &panda.random_config(&mut rng)),
+            )
+        })
+        .collect();
+    for prefer in [Prefer::Fast, Prefer::Nearest] {
+        let mut solver = Solver::new(panda.clone(), Config::default()).expect("default config");
+        solver
+            .set_options(Options {
+                prefer,
+                ..Options::default()
+            })
+            .expect("valid options");
+        let mut i = 0;
+        c.bench_function(&format!("queries/panda {}", prefer.as_str()), |b| {
+            b.iter(|| {
+                i = (i + 1) % cases.len();
+                black_box(
+                    solver
+                        .solve_from(&cases[i].1, &cases[i].0)
+                        .expect("a start per joint"),
+                )
+            })
+        });
+    }
+}
+
+criterion_group!(
+    benches,
+    solve_rows,
+    kinematics,
+    per_iteration,
+    warm_start,
+    queries
+);
 criterion_main!(benches);

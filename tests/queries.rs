@@ -358,7 +358,12 @@ fn one_time_setup_is_timed_apart_from_the_first_solve() {
         center: [0.5, 0.0, 0.5].into(),
         radius: 0.1,
     };
-    let mut s = Solver::with_obstacles(chain.clone(), &[ball.clone()], Config::default()).unwrap();
+    let mut s = Solver::with_obstacles(
+        chain.clone(),
+        std::slice::from_ref(&ball),
+        Config::default(),
+    )
+    .unwrap();
     let goal = Goal::reached_in_full(&chain, &[0.0, -0.5, 0.0, -2.0, 0.0, 1.5, 0.7]);
     let first = s.solve(&goal);
     assert!(first.setup_time > std::time::Duration::ZERO);
@@ -366,7 +371,8 @@ fn one_time_setup_is_timed_apart_from_the_first_solve() {
     assert_eq!(again.setup_time, std::time::Duration::ZERO);
     assert_eq!(first.q, again.q, "{first:?}\n{again:?}");
     // Prepared ahead: nothing left for the solve.
-    let mut fresh = Solver::with_obstacles(chain, &[ball.clone()], Config::default()).unwrap();
+    let mut fresh =
+        Solver::with_obstacles(chain, std::slice::from_ref(&ball), Config::default()).unwrap();
     assert!(fresh.prepare(&goal) > std::time::Duration::ZERO);
     assert_eq!(fresh.solve(&goal).setup_time, std::time::Duration::ZERO);
 }

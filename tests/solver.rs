@@ -466,7 +466,7 @@ fn a_goal_just_beyond_the_limits_is_approximate_never_solved() {
     assert_eq!(every.attempts, 20);
     let error = every.position_error.max(every.orientation_error);
     assert!(error > 1e-6 && error <= 0.01, "{every:?}");
-    assert!(!every.failures.limits && every.failures.names().len() >= 1);
+    assert!(!every.failures.limits && !every.failures.names().is_empty());
     // With the stopping rule: three alike approximate attempts, and perhaps
     // a few that failed between, and no better answer was missed.
     let quick = solve(3);
