@@ -270,6 +270,7 @@ fn solve_many_finds_the_closed_form_branches_of_the_ur10() {
     let mut s = solver(&chain, Options::default());
     let mut rng = common::rng(44);
     let (mut total, mut found, mut answers) = (0, 0, 0);
+    let mut attempts = Vec::new();
     let poses = 100;
     for _ in 0..poses {
         let pose = chain.fk(&chain.random_config(&mut rng));
@@ -295,6 +296,7 @@ fn solve_many_finds_the_closed_form_branches_of_the_ur10() {
             }
         }
         answers += sols.len();
+        attempts.push((branches.len(), sols[0].attempts));
         total += branches.len();
         found += branches
             .iter()
@@ -304,6 +306,19 @@ fn solve_many_finds_the_closed_form_branches_of_the_ur10() {
     eprintln!(
         "ur10: {found} of {total} closed-form branches found ({:.1} %), {answers} answers for {poses} poses",
         100.0 * found as f64 / total as f64
+    );
+    let mean = |b: bool| {
+        let a: Vec<usize> = attempts
+            .iter()
+            .filter(|x| (x.0 == 8) == b)
+            .map(|x| x.1)
+            .collect();
+        a.iter().sum::<usize>() as f64 / a.len().max(1) as f64
+    };
+    eprintln!(
+        "ur10: mean attempts {:.1} on poses with 8 branches, {:.1} on the others",
+        mean(true),
+        mean(false)
     );
     assert!(found as f64 >= 0.99 * total as f64, "{found} of {total}");
 }

@@ -566,8 +566,9 @@ impl Solver {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut best: Option<(Attempt, Vec<f64>)> = None;
         let mut found = Found::default();
-        // Pool entries used so far.
+        // Pool entries used so far, and (several answers) the starts tried.
         let mut pool_next = 0;
+        let mut starts: Vec<Vec<f64>> = Vec::new();
         let (mut iterations, mut inner) = (0, 0);
         let mut attempts = 0;
         // Alike approximate attempts, and the pose error of the first of them.
@@ -602,11 +603,10 @@ impl Solver {
                         .then_some(reference.as_slice());
                     while self.pool_start(&setup, goal, pool_next, near) {
                         pool_next += 1;
+                        let close = |q: &Vec<f64>| self.wrapped_distance(q, &self.q) < POOL_SPREAD;
                         let near = many.is_some()
-                            && found
-                                .answers
-                                .iter()
-                                .any(|(_, q)| self.wrapped_distance(q, &self.q) < POOL_SPREAD);
+                            && (found.answers.iter().any(|(_, q)| close(q))
+                                || starts.iter().any(close));
                         if !near {
                             pooled = true;
                             break;
@@ -617,6 +617,9 @@ impl Solver {
                     self.random_start(&setup, &mut rng);
                 }
                 self.clamp(chain);
+                if many.is_some() {
+                    starts.push(self.q.clone());
+                }
             }
             attempts += 1;
             // Attempts of a redundant chain alternate: the free-space graph
