@@ -492,19 +492,12 @@ fn solve_answers_several_solutions_a_free_axis_and_nearest_in_json() {
     let near = run(&[reference[0], reference[1], "--prefer", "nearest"]);
     assert!(near["travel"].as_f64().unwrap() <= fast["travel"].as_f64().unwrap() + 1e-9);
     // A bad preference is a clear error.
-    let (code, _, err) = edmik(&[
-        base[0],
-        base[1],
-        ur10,
-        "--base",
-        "world",
-        "--tip",
-        "tool0",
-        "--position",
-        "0.6,0.2,0.4",
-        "--prefer",
-        "closest",
-    ]);
+    let bad: Vec<&str> = base[..12]
+        .iter()
+        .chain(&["--prefer", "closest"])
+        .copied()
+        .collect();
+    let (code, _, err) = edmik(&bad);
     assert_ne!(code, 0);
     assert!(err.contains("closest"), "{err}");
 }
