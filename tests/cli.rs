@@ -492,7 +492,7 @@ fn solve_answers_several_solutions_a_free_axis_and_nearest_in_json() {
     let near = run(&[reference[0], reference[1], "--prefer", "nearest"]);
     assert!(near["travel"].as_f64().unwrap() <= fast["travel"].as_f64().unwrap() + 1e-9);
     // A bad preference is a clear error.
-    let bad: Vec<&str> = base[..12]
+    let bad: Vec<&str> = base[..11]
         .iter()
         .chain(&["--prefer", "closest"])
         .copied()
