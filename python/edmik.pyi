@@ -1,0 +1,254 @@
+"""Collision-free inverse kinematics (edmik) from Python.
+
+Poses are 4×4 homogeneous matrices in the robot's base frame (metres), or
+``(position, quaternion_xyzw)`` pairs, or 3-vectors (position only: any
+orientation will do). Joint angles are float64 arrays in radians. Bad input
+raises ``ValueError`` with the engine's message, which names the file and the
+field; a goal that cannot be reached is a ``Status``, not an error. Every
+solve releases the GIL, and one ``Solver`` may be used from several threads.
+"""
+
+from __future__ import annotations
+
+from os import PathLike
+from typing import Any, Optional, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+ArrayLike = npt.ArrayLike
+Pose = Union[npt.ArrayLike, Tuple[npt.ArrayLike, npt.ArrayLike]]
+"""A 4×4 matrix, a (position, quaternion [x, y, z, w]) pair, or a position."""
+ObstacleLike = Union["Sphere", "Box", "Capsule", dict]
+"""An obstacle object, or a dict ``{"shape": "sphere"|"box"|"capsule", ...}``
+(``"type"`` is taken for ``"shape"``) whose other keys are the constructor's
+arguments, e.g. ``{"shape": "box", "center": [0.5, 0, 0], "size": [0.2, 0.2, 0.2]}``."""
+
+class Robot:
+    """A serial chain of revolute (and fixed) joints from a base link to a tip."""
+
+    @staticmethod
+    def from_urdf(path: Union[str, PathLike[str]], base: str, tip: str) -> Robot:
+        """The chain of a URDF file from link ``base`` to link ``tip``.
+
+        Raises ValueError naming the file (unreadable, not URDF, a missing
+        link, an unsupported joint)."""
+    @staticmethod
+    def planar(n: int) -> Robot:
+        """The built-in planar chain of ``n`` unit links (1 ≤ n ≤ 10000)."""
+    @property
+    def name(self) -> str: ...
+    @property
+    def dof(self) -> int:
+        """Number of joints."""
+    @property
+    def joint_names(self) -> list[str]:
+        """Joint names, base to tip."""
+    @property
+    def limits(self) -> np.ndarray:
+        """(dof, 2) float64: lower and upper limit per joint, radians; nan for
+        continuous joints."""
+    def fk(self, q: ArrayLike) -> np.ndarray:
+        """Tip pose at joint angles ``q`` (dof finite numbers): a 4×4 matrix."""
+
+class Sphere:
+    """A ball obstacle (base frame, metres)."""
+    def __init__(self, center: ArrayLike, radius: float) -> None: ...
+    @property
+    def center(self) -> np.ndarray: ...
+    @property
+    def radius(self) -> float: ...
+
+class Box:
+    """A box obstacle: centre, full side lengths, orientation quaternion
+    ``[x, y, z, w]`` (default: axis-aligned)."""
+    def __init__(
+        self, center: ArrayLike, size: ArrayLike, quaternion: Optional[ArrayLike] = (0, 0, 0, 1)
+    ) -> None: ...
+    @property
+    def center(self) -> np.ndarray: ...
+    @property
+    def size(self) -> np.ndarray:
+        """Full side lengths."""
+    @property
+    def quaternion(self) -> np.ndarray:
+        """Orientation, ``[x, y, z, w]``."""
+
+class Capsule:
+    """A capsule obstacle: the points within ``radius`` of the segment a–b."""
+    def __init__(self, a: ArrayLike, b: ArrayLike, radius: float) -> None: ...
+    @property
+    def a(self) -> np.ndarray: ...
+    @property
+    def b(self) -> np.ndarray: ...
+    @property
+    def radius(self) -> float: ...
+
+class Status:
+    """Outcome of a solve. ``int(status)`` is the code ``solve_batch`` returns."""
+
+    SOLVED: Status
+    """Every check passed: pose within tolerance, limits, clearance."""
+    APPROXIMATE: Status
+    """Within limits and clear, outside the tolerance but within 0.01."""
+    UNREACHABLE: Status
+    """Provably out of reach (see ``Solution.unreachable_by``)."""
+    NO_COLLISION_FREE_SOLUTION: Status
+    """Reaches the goal within limits, but collides."""
+    REJECTED: Status
+    """A validity check rejected every valid answer."""
+    NOT_CONVERGED: Status
+    """No attempt reached the goal within limits."""
+    @property
+    def label(self) -> str:
+        """The status as the CLI's JSON writes it: ``"solved"``, ..."""
+    def __int__(self) -> int: ...
+
+class Solution:
+    """The answer to one goal."""
+
+    @property
+    def status(self) -> Status: ...
+    @property
+    def q(self) -> np.ndarray:
+        """Joint angles of the best attempt (float64, radians)."""
+    @property
+    def position_error(self) -> float:
+        """Metres, by forward kinematics (nan when no attempt ran)."""
+    @property
+    def orientation_error(self) -> float:
+        """Radians, by forward kinematics (nan when no attempt ran)."""
+    @property
+    def unreachable_by(self) -> Optional[float]:
+        """For UNREACHABLE: how far beyond the reach the goal lies, metres."""
+    @property
+    def clearance(self) -> Optional[Tuple[float, str]]:
+        """None without obstacles, else (smallest signed distance in metres,
+        ``"link ↔ obstacle i"`` or ``"link ↔ link"``)."""
+    @property
+    def failed(self) -> list[str]:
+        """Checks failed: position, orientation, limits, collision, rejected."""
+    @property
+    def travel(self) -> float: ...
+    @property
+    def attempts(self) -> int: ...
+    @property
+    def time_ms(self) -> float:
+        """Wall-clock time of the solve (one-time setup excluded)."""
+    @property
+    def setup_ms(self) -> float:
+        """One-time setup (graphs, start pool) this solve did first."""
+    @property
+    def seed(self) -> int: ...
+    def to_dict(self) -> dict[str, Any]:
+        """The fields of ``edmik solve --json`` for this goal (status, q,
+        position_error, ..., joints, clearance_pair)."""
+    def __bool__(self) -> bool:
+        """True only when SOLVED."""
+
+class Solver:
+    """A solver for one robot among fixed obstacles.
+
+    Build it once and solve many goals: the graphs and start pool are built
+    on the first solve of each goal kind (``prepare`` does it ahead) and
+    shared by every copy. Thread-safe; every call releases the GIL.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        obstacles: Optional[Sequence[ObstacleLike]] = None,
+        margin: float = 0.0,
+        attempts: int = 50,
+        time_budget_ms: Optional[float] = None,
+        seed: int = 0,
+        tolerance: Union[float, Tuple[float, float], None] = 1e-6,
+        prefer: str = "fast",
+        self_collision: bool = False,
+    ) -> None:
+        """``margin``: clearance every link keeps from every obstacle (m).
+        ``attempts``: most attempts per goal. ``time_budget_ms``: wall-clock
+        budget per goal (None or 0: attempts only, deterministic answers).
+        ``tolerance``: metres and radians, or (position m, orientation rad).
+        ``prefer``: "fast", "nearest" (least joint travel from the start) or
+        "clearance"."""
+    def with_options(
+        self,
+        attempts: Optional[int] = None,
+        time_budget_ms: Optional[float] = None,
+        seed: Optional[int] = None,
+        tolerance: Union[float, Tuple[float, float], None] = None,
+        prefer: Optional[str] = None,
+    ) -> Solver:
+        """A solver sharing this one's setup, with these options changed
+        (None: kept; ``time_budget_ms=0``: no budget)."""
+    @property
+    def robot(self) -> Robot: ...
+    @property
+    def obstacles(self) -> list[Union[Sphere, Box, Capsule]]: ...
+    @property
+    def warnings(self) -> list[str]: ...
+    @property
+    def options(self) -> dict[str, Any]:
+        """attempts, time_budget_ms, seed, prefer, margin."""
+    def prepare(self, pose: Pose) -> float:
+        """Builds the one-time setup for goals of this kind; milliseconds spent."""
+    def solve(self, pose: Pose, q0: Optional[ArrayLike] = None) -> Solution:
+        """Solves for ``pose``; the first attempt starts from ``q0`` if given."""
+    def track(self, pose: Pose, q_prev: ArrayLike) -> Solution:
+        """Warm start from ``q_prev``, an earlier answer for a nearby goal:
+        polish first, the full search only if that fails."""
+    def solve_many(
+        self, pose: Pose, k: int, min_separation: float = 0.1, q0: Optional[ArrayLike] = None
+    ) -> list[Solution]:
+        """Up to ``k`` answers pairwise at least ``min_separation`` apart in
+        joint space (never empty: without a valid answer, the best attempt)."""
+    def solve_batch(self, poses: ArrayLike, threads: Optional[int] = None) -> dict[str, np.ndarray]:
+        """Solves an (N, 4, 4) array of poses (or (N, 3) positions) in
+        parallel, with the same answers as ``solve`` one by one. Returns
+        ``status`` (int codes of Status), ``q`` (N, dof), ``position_error``,
+        ``orientation_error``, ``time_ms``. ``threads=None`` uses rayon's
+        global pool: RAYON_NUM_THREADS if set before the first parallel
+        call, else one thread per core."""
+
+class Scene:
+    """A scene file: robot, obstacles, goals and options."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def path(self) -> str: ...
+    @property
+    def robot(self) -> Robot: ...
+    @property
+    def obstacles(self) -> list[Union[Sphere, Box, Capsule]]: ...
+    @property
+    def goals(self) -> list[Union[np.ndarray, Tuple[np.ndarray, np.ndarray]]]:
+        """4×4 poses, 3-vector positions, or (position, direction) aim goals."""
+    def solver(
+        self,
+        goal: Optional[int] = None,
+        attempts: Optional[int] = None,
+        time_budget_ms: Optional[float] = None,
+    ) -> Solver:
+        """A solver with the scene's robot, obstacles and options. With
+        ``goal=i``: the options ``edmik solve`` uses for goal i (its own
+        tolerance, preference, ... and seed). ``attempts`` and
+        ``time_budget_ms`` override the scene's (0: no budget)."""
+
+def load_scene(path: Union[str, PathLike[str]]) -> Scene:
+    """Loads a scene file (TOML or JSON). Raises ValueError naming the file
+    and the field."""
+
+def batch(
+    paths: Sequence[Union[str, PathLike[str]]],
+    attempts: Optional[int] = None,
+    time_budget_ms: Optional[float] = None,
+    threads: int = 1,
+    ablation: bool = True,
+) -> dict[str, Any]:
+    """What ``edmik batch --json`` prints for these files (``scenes``,
+    ``errors``), as a dict. ``attempts``/``time_budget_ms`` override the
+    scenes' (0: no budget); ``ablation=False`` is ``--no-ablation``."""
