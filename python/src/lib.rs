@@ -146,7 +146,9 @@ fn goal_from_py(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Goal> {
 
 fn matrix_of<'py>(py: Python<'py>, p: &Isometry3<f64>) -> Bound<'py, PyArray2<f64>> {
     let m = p.to_homogeneous();
-    let rows: Vec<Vec<f64>> = (0..4).map(|i| (0..4).map(|j| m[(i, j)]).collect()).collect();
+    let rows: Vec<Vec<f64>> = (0..4)
+        .map(|i| (0..4).map(|j| m[(i, j)]).collect())
+        .collect();
     PyArray2::from_vec2(py, &rows).expect("4×4 rows")
 }
 
@@ -235,7 +237,11 @@ impl Robot {
     }
 
     /// Tip pose at joint angles `q` as a 4×4 homogeneous matrix (base frame).
-    fn fk<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn fk<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let q = vector(q, "q", self.chain.dof())?;
         Ok(matrix_of(py, &self.chain.fk(&q)))
     }
@@ -275,19 +281,28 @@ impl Sphere {
 
     #[getter]
     fn center<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let Obstacle::Sphere { center, .. } = &self.obstacle else { unreachable!() };
+        let Obstacle::Sphere { center, .. } = &self.obstacle else {
+            unreachable!()
+        };
         PyArray1::from_slice(py, center.coords.as_slice())
     }
 
     #[getter]
     fn radius(&self) -> f64 {
-        let Obstacle::Sphere { radius, .. } = &self.obstacle else { unreachable!() };
+        let Obstacle::Sphere { radius, .. } = &self.obstacle else {
+            unreachable!()
+        };
         *radius
     }
 
     fn __repr__(&self) -> String {
-        let Obstacle::Sphere { center, radius } = &self.obstacle else { unreachable!() };
-        format!("Sphere(center=[{}, {}, {}], radius={radius})", center.x, center.y, center.z)
+        let Obstacle::Sphere { center, radius } = &self.obstacle else {
+            unreachable!()
+        };
+        format!(
+            "Sphere(center=[{}, {}, {}], radius={radius})",
+            center.x, center.y, center.z
+        )
     }
 }
 
@@ -323,21 +338,27 @@ impl BoxObstacle {
 
     #[getter]
     fn center<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let Obstacle::Box { center, .. } = &self.obstacle else { unreachable!() };
+        let Obstacle::Box { center, .. } = &self.obstacle else {
+            unreachable!()
+        };
         PyArray1::from_slice(py, center.coords.as_slice())
     }
 
     /// Full side lengths.
     #[getter]
     fn size<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let Obstacle::Box { half_extents, .. } = &self.obstacle else { unreachable!() };
+        let Obstacle::Box { half_extents, .. } = &self.obstacle else {
+            unreachable!()
+        };
         PyArray1::from_vec(py, (half_extents * 2.0).as_slice().to_vec())
     }
 
     /// Orientation `[x, y, z, w]`.
     #[getter]
     fn quaternion<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let Obstacle::Box { rotation, .. } = &self.obstacle else { unreachable!() };
+        let Obstacle::Box { rotation, .. } = &self.obstacle else {
+            unreachable!()
+        };
         let q = rotation.quaternion();
         PyArray1::from_vec(py, vec![q.i, q.j, q.k, q.w])
     }
@@ -389,24 +410,32 @@ impl Capsule {
 
     #[getter]
     fn a<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let Obstacle::Capsule { a, .. } = &self.obstacle else { unreachable!() };
+        let Obstacle::Capsule { a, .. } = &self.obstacle else {
+            unreachable!()
+        };
         PyArray1::from_slice(py, a.coords.as_slice())
     }
 
     #[getter]
     fn b<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let Obstacle::Capsule { b, .. } = &self.obstacle else { unreachable!() };
+        let Obstacle::Capsule { b, .. } = &self.obstacle else {
+            unreachable!()
+        };
         PyArray1::from_slice(py, b.coords.as_slice())
     }
 
     #[getter]
     fn radius(&self) -> f64 {
-        let Obstacle::Capsule { radius, .. } = &self.obstacle else { unreachable!() };
+        let Obstacle::Capsule { radius, .. } = &self.obstacle else {
+            unreachable!()
+        };
         *radius
     }
 
     fn __repr__(&self) -> String {
-        let Obstacle::Capsule { a, b, radius } = &self.obstacle else { unreachable!() };
+        let Obstacle::Capsule { a, b, radius } = &self.obstacle else {
+            unreachable!()
+        };
         format!(
             "Capsule(a=[{}, {}, {}], b=[{}, {}, {}], radius={radius})",
             a.x, a.y, a.z, b.x, b.y, b.z
@@ -444,7 +473,9 @@ fn obstacle_from_py(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Obstacle> {
     };
     let shape = match (d.get_item("shape")?, d.get_item("type")?) {
         (Some(s), _) | (None, Some(s)) => s.extract::<String>().map_err(|_| {
-            value_error(format!("{what}.shape: must be \"sphere\", \"box\" or \"capsule\""))
+            value_error(format!(
+                "{what}.shape: must be \"sphere\", \"box\" or \"capsule\""
+            ))
         })?,
         (None, None) => {
             return Err(value_error(format!(
@@ -598,7 +629,10 @@ impl Solution {
     #[getter]
     fn clearance(&self) -> Option<(f64, String)> {
         let c = self.answer.solution.clearance?;
-        Some((c.distance, self.answer.clearance_pair.clone().unwrap_or_default()))
+        Some((
+            c.distance,
+            self.answer.clearance_pair.clone().unwrap_or_default(),
+        ))
     }
 
     /// The checks the answer failed (`"position"`, `"orientation"`, `"limits"`,
@@ -639,7 +673,9 @@ impl Solution {
     /// The fields of `edmik solve --json` for this goal.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let text = serde_json::to_string(&self.answer).map_err(value_error)?;
-        PyModule::import(py, "json")?.getattr("loads")?.call1((text,))
+        PyModule::import(py, "json")?
+            .getattr("loads")?
+            .call1((text,))
     }
 
     fn __bool__(&self) -> bool {
@@ -697,7 +733,8 @@ impl Solver {
     }
 
     fn start(&self, q0: Option<&Bound<'_, PyAny>>, what: &str) -> PyResult<Option<Vec<f64>>> {
-        q0.map(|q| vector(q, what, self.base.chain().dof())).transpose()
+        q0.map(|q| vector(q, what, self.base.chain().dof()))
+            .transpose()
     }
 
     fn answer(&self, s: engine::Solution) -> Solution {
@@ -835,7 +872,11 @@ impl Solver {
     /// The obstacles.
     #[getter]
     fn obstacles<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyAny>>> {
-        self.base.obstacles().iter().map(|o| obstacle_to_py(py, o)).collect()
+        self.base
+            .obstacles()
+            .iter()
+            .map(|o| obstacle_to_py(py, o))
+            .collect()
     }
 
     /// Warnings from building the solver (links given a fallback capsule).
@@ -850,7 +891,10 @@ impl Solver {
         let o = self.base.options();
         let d = PyDict::new(py);
         d.set_item("attempts", o.max_attempts)?;
-        d.set_item("time_budget_ms", o.time_budget.map(|b| b.as_secs_f64() * 1e3))?;
+        d.set_item(
+            "time_budget_ms",
+            o.time_budget.map(|b| b.as_secs_f64() * 1e3),
+        )?;
         d.set_item("seed", o.seed)?;
         d.set_item("prefer", o.prefer.as_str())?;
         d.set_item("margin", self.base.config().margin)?;
@@ -930,7 +974,10 @@ impl Solver {
         let (shape, v) = floats(poses, "poses")?;
         let goals: Vec<Goal> = match shape.as_slice() {
             [n, 4, 4] => (0..*n)
-                .map(|i| pose_from_matrix(&v[16 * i..16 * i + 16], &format!("poses[{i}]")).map(Goal::Pose))
+                .map(|i| {
+                    pose_from_matrix(&v[16 * i..16 * i + 16], &format!("poses[{i}]"))
+                        .map(Goal::Pose)
+                })
                 .collect::<PyResult<_>>()?,
             [n, 3] => (0..*n)
                 .map(|i| {
@@ -967,7 +1014,9 @@ impl Solver {
         d.set_item("status", PyArray1::from_vec(py, status))?;
         d.set_item(
             "q",
-            PyArray1::from_vec(py, q).reshape([n, dof]).map_err(value_error)?,
+            PyArray1::from_vec(py, q)
+                .reshape([n, dof])
+                .map_err(value_error)?,
         )?;
         d.set_item(
             "position_error",
@@ -1030,7 +1079,11 @@ impl Scene {
 
     #[getter]
     fn obstacles<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyAny>>> {
-        self.scene.obstacles.iter().map(|o| obstacle_to_py(py, o)).collect()
+        self.scene
+            .obstacles
+            .iter()
+            .map(|o| obstacle_to_py(py, o))
+            .collect()
     }
 
     /// The explicit goals: 4×4 pose matrices, positions (3-vectors), or
@@ -1168,7 +1221,9 @@ fn batch<'py>(
         serde_json::to_string(&merge.report()).map_err(|e| e.to_string())
     });
     let text = text.map_err(value_error)?;
-    PyModule::import(py, "json")?.getattr("loads")?.call1((text,))
+    PyModule::import(py, "json")?
+        .getattr("loads")?
+        .call1((text,))
 }
 
 /// Collision-free inverse kinematics (edmik) from Python.

@@ -4,6 +4,7 @@ import json
 import math
 import pathlib
 import subprocess
+import time
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -326,3 +327,37 @@ def test_batch_matches_the_cli_report():
         cli = json.loads(out.stdout)["scenes"][0]
         for key in ("scene", "robot", "goals", "success_rate", "collision_free_rate", "statuses"):
             assert run[key] == cli[key], key
+
+
+def test_solve_batch_releases_the_gil():
+    import threading
+
+    r, poses = ur10_goals(8, seed=13)
+    poses = np.concatenate([poses] * 40)  # a batch of some 100 ms or more
+    s = edmik.Solver(r, attempts=50)
+    window = {}
+
+    def work():
+        window["start"] = time.perf_counter()
+        s.solve_batch(poses, threads=1)
+        window["end"] = time.perf_counter()
+
+    ticks = []
+    t = threading.Thread(target=work)
+    t.start()
+    while t.is_alive():
+        ticks.append(time.perf_counter())
+        time.sleep(0.001)
+    t.join()
+    inside = [x for x in ticks if window["start"] + 0.01 < x < window["end"] - 0.01]
+    # With the GIL held for the whole call, this thread could not run inside it.
+    assert window["end"] - window["start"] > 0.05, "batch too short to tell"
+    assert len(inside) >= 5
+
+
+def test_status_members():
+    names = ["SOLVED", "APPROXIMATE", "UNREACHABLE", "NO_COLLISION_FREE_SOLUTION", "REJECTED", "NOT_CONVERGED"]
+    codes = [int(getattr(edmik.Status, n)) for n in names]
+    assert codes == list(range(6))
+    assert edmik.Status.NO_COLLISION_FREE_SOLUTION.label == "no_collision_free_solution"
+    assert edmik.Status.SOLVED != edmik.Status.REJECTED
