@@ -333,7 +333,7 @@ def test_solve_batch_releases_the_gil():
     import threading
 
     r, poses = ur10_goals(8, seed=13)
-    poses = np.concatenate([poses] * 40)  # a batch of some 100 ms or more
+    poses = np.concatenate([poses] * 400)  # a batch of some 100 ms or more
     s = edmik.Solver(r, attempts=50)
     window = {}
 
