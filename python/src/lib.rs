@@ -747,7 +747,7 @@ impl Solver {
 fn budget(ms: Option<f64>, what: &str) -> PyResult<Option<Duration>> {
     match ms {
         None => Ok(None),
-        Some(x) if x == 0.0 => Ok(None),
+        Some(0.0) => Ok(None),
         Some(x) if x.is_finite() && x > 0.0 && x <= engine::error::MAX_BUDGET_MS => {
             Ok(Some(Duration::from_secs_f64(x / 1e3)))
         }
