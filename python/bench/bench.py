@@ -1,6 +1,6 @@
 """Timings of the edmik Python bindings on UR10 goals (not a test).
 
-    python python/bench/bench.py [--goals 200] [--seed 0]
+    python python/bench/bench.py [--goals 200] [--seed 0] [--rtb]
 
 Per-call `solve` (cold: first attempt from the solver's default start),
 `track` (warm start from the answer to the previous goal on a path of nearby
@@ -46,6 +46,8 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--goals", type=int, default=200)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--rtb", action="store_true",
+                    help="also time Robotics Toolbox's ik_LM (pip install roboticstoolbox-python)")
     a = ap.parse_args()
 
     robot = edmik.Robot.from_urdf(str(ROOT / "scenes/robots/ur10.urdf"), "world", "ee_link")
@@ -94,6 +96,35 @@ def main():
         print(f"{'solve_batch, ' + str(threads) + ' thr':<22} {len(poses):>6} {ok:>7} "
               f"{statistics.fmean(walls):9.3f} {statistics.median(walls):9.3f} {'-':>9} "
               f"{statistics.fmean(out['time_ms']):9.3f}   (ms per goal, wall clock of 3 batches)")
+
+    if a.rtb:
+        rtb_row(a)
+
+
+def rtb_row(a):
+    """Robotics Toolbox for Python's C++ Levenberg-Marquardt (ik_LM, Chan's
+    damping, its defaults: 30 iterations x 100 searches, joint limits on, tol
+    1e-6 on 0.5 e'We) on its own DH UR10, goals from its own FK: free space
+    only (it has no obstacles), a timing reference, not the same problem."""
+    try:
+        import roboticstoolbox as rtb
+    except ImportError:
+        print("roboticstoolbox is not installed: pip install roboticstoolbox-python")
+        return
+    r = rtb.models.DH.UR10()
+    rng = np.random.default_rng(a.seed)
+    lo, hi = np.maximum(r.qlim[0], -math.pi), np.minimum(r.qlim[1], math.pi)
+    goals = [r.fkine(lo + (hi - lo) * rng.random(r.n)).A for _ in range(a.goals)]
+    ms, ok, worst = [], 0, 0.0
+    for T in goals:
+        t0 = time.perf_counter()
+        sol = r.ik_LM(T)
+        ms.append((time.perf_counter() - t0) * 1e3)
+        if sol.success:
+            ok += 1
+            worst = max(worst, float(np.linalg.norm(r.fkine(sol.q).A[:3, 3] - T[:3, 3])))
+    row(f"rtb ik_LM {rtb.__version__}", ms, [], ok, len(goals))
+    print(f"  (rtb: largest position error of its successes {worst:.1e} m)")
 
 
 if __name__ == "__main__":
