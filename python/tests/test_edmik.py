@@ -87,12 +87,12 @@ def test_goal_forms_agree():
 def test_planar_and_continuous_limits():
     p = edmik.Robot.planar(4)
     assert p.dof == 4
-    assert p.fk(np.zeros(4)).shape == (4, 4)
-    # UR10 has limits; a continuous joint is nan: the Panda and iiwa have none,
-    # so check the nan form on a planar chain where it applies.
-    lim = p.limits
-    assert lim.shape == (4, 2)
-    assert all(np.isnan(lim[i]).all() or lim[i, 0] < lim[i, 1] for i in range(4))
+    np.testing.assert_allclose(p.fk(np.zeros(4))[:3, 3], [4.0, 0.0, 0.0], atol=1e-12)
+    # The built-in planar chain's joints are continuous: nan limits.
+    assert p.limits.shape == (4, 2) and np.isnan(p.limits).all()
+    # The UR10's are finite.
+    lim = robot().limits
+    assert np.isfinite(lim).all() and (lim[:, 0] < lim[:, 1]).all()
 
 
 # --- obstacles and clearance -------------------------------------------------
@@ -239,6 +239,20 @@ def test_bad_poses():
         p = np.stack([np.eye(4), np.eye(4)])
         p[1, 0, 3] = math.inf
         s.solve_batch(p)
+
+
+def test_bad_arguments_raise_value_error_not_panic():
+    s = edmik.Solver(edmik.Robot.planar(3))
+    with pytest.raises(ValueError, match="k must be at least 1"):
+        s.solve_many([1.0, 1.0, 0.0], 0)
+    with pytest.raises(ValueError, match="min_separation"):
+        s.solve_many([1.0, 1.0, 0.0], 2, min_separation=math.nan)
+    with pytest.raises(ValueError, match="threads"):
+        s.solve_batch(np.zeros((1, 3)), threads=0)
+    with pytest.raises(ValueError, match="planar"):
+        edmik.Robot.planar(0)
+    with pytest.raises(ValueError, match="attempts"):
+        edmik.batch([str(SCENES / "example.toml")], attempts=0)
 
 
 def test_bad_obstacles_and_options():
