@@ -264,44 +264,46 @@ impl Robot {
 /// A ball obstacle (base frame, metres).
 #[pyclass(frozen, module = "edmik")]
 struct Sphere {
-    obstacle: Obstacle,
+    center: Point3<f64>,
+    radius: f64,
+}
+
+impl Sphere {
+    fn obstacle(&self) -> Obstacle {
+        Obstacle::Sphere {
+            center: self.center,
+            radius: self.radius,
+        }
+    }
 }
 
 #[pymethods]
 impl Sphere {
     #[new]
     fn new(center: &Bound<'_, PyAny>, radius: f64) -> PyResult<Sphere> {
-        let o = Obstacle::Sphere {
+        let s = Sphere {
             center: point(center, "Sphere center")?,
             radius,
         };
-        check(o.validate("Sphere"))?;
-        Ok(Sphere { obstacle: o })
+        check(s.obstacle().validate("Sphere"))?;
+        Ok(s)
     }
 
     #[getter]
     fn center<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let Obstacle::Sphere { center, .. } = &self.obstacle else {
-            unreachable!()
-        };
-        PyArray1::from_slice(py, center.coords.as_slice())
+        PyArray1::from_slice(py, self.center.coords.as_slice())
     }
 
     #[getter]
     fn radius(&self) -> f64 {
-        let Obstacle::Sphere { radius, .. } = &self.obstacle else {
-            unreachable!()
-        };
-        *radius
+        self.radius
     }
 
     fn __repr__(&self) -> String {
-        let Obstacle::Sphere { center, radius } = &self.obstacle else {
-            unreachable!()
-        };
+        let c = self.center;
         format!(
-            "Sphere(center=[{}, {}, {}], radius={radius})",
-            center.x, center.y, center.z
+            "Sphere(center=[{}, {}, {}], radius={})",
+            c.x, c.y, c.z, self.radius
         )
     }
 }
@@ -310,7 +312,19 @@ impl Sphere {
 /// `[x, y, z, w]` (base frame, metres).
 #[pyclass(frozen, name = "Box", module = "edmik")]
 struct BoxObstacle {
-    obstacle: Obstacle,
+    center: Point3<f64>,
+    half_extents: Vector3<f64>,
+    rotation: UnitQuaternion<f64>,
+}
+
+impl BoxObstacle {
+    fn obstacle(&self) -> Obstacle {
+        Obstacle::Box {
+            center: self.center,
+            half_extents: self.half_extents,
+            rotation: self.rotation,
+        }
+    }
 }
 
 #[pymethods]
@@ -327,60 +341,43 @@ impl BoxObstacle {
             Some(q) => self::quaternion(q, "Box quaternion")?,
             None => UnitQuaternion::identity(),
         };
-        let o = Obstacle::Box {
+        let b = BoxObstacle {
             center: point(center, "Box center")?,
             half_extents: Vector3::new(size[0], size[1], size[2]) / 2.0,
             rotation,
         };
-        check(o.validate("Box"))?;
-        Ok(BoxObstacle { obstacle: o })
+        check(b.obstacle().validate("Box"))?;
+        Ok(b)
     }
 
     #[getter]
     fn center<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let Obstacle::Box { center, .. } = &self.obstacle else {
-            unreachable!()
-        };
-        PyArray1::from_slice(py, center.coords.as_slice())
+        PyArray1::from_slice(py, self.center.coords.as_slice())
     }
 
     /// Full side lengths.
     #[getter]
     fn size<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let Obstacle::Box { half_extents, .. } = &self.obstacle else {
-            unreachable!()
-        };
-        PyArray1::from_vec(py, (half_extents * 2.0).as_slice().to_vec())
+        PyArray1::from_vec(py, (self.half_extents * 2.0).as_slice().to_vec())
     }
 
     /// Orientation `[x, y, z, w]`.
     #[getter]
     fn quaternion<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let Obstacle::Box { rotation, .. } = &self.obstacle else {
-            unreachable!()
-        };
-        let q = rotation.quaternion();
+        let q = self.rotation.quaternion();
         PyArray1::from_vec(py, vec![q.i, q.j, q.k, q.w])
     }
 
     fn __repr__(&self) -> String {
-        let Obstacle::Box {
-            center,
-            half_extents,
-            rotation,
-        } = &self.obstacle
-        else {
-            unreachable!()
-        };
-        let q = rotation.quaternion();
+        let (c, h, q) = (self.center, self.half_extents, self.rotation.quaternion());
         format!(
             "Box(center=[{}, {}, {}], size=[{}, {}, {}], quaternion=[{}, {}, {}, {}])",
-            center.x,
-            center.y,
-            center.z,
-            2.0 * half_extents.x,
-            2.0 * half_extents.y,
-            2.0 * half_extents.z,
+            c.x,
+            c.y,
+            c.z,
+            2.0 * h.x,
+            2.0 * h.y,
+            2.0 * h.z,
             q.i,
             q.j,
             q.k,
@@ -392,63 +389,77 @@ impl BoxObstacle {
 /// A capsule obstacle: the points within `radius` of the segment `a`–`b`.
 #[pyclass(frozen, module = "edmik")]
 struct Capsule {
-    obstacle: Obstacle,
+    a: Point3<f64>,
+    b: Point3<f64>,
+    radius: f64,
+}
+
+impl Capsule {
+    fn obstacle(&self) -> Obstacle {
+        Obstacle::Capsule {
+            a: self.a,
+            b: self.b,
+            radius: self.radius,
+        }
+    }
 }
 
 #[pymethods]
 impl Capsule {
     #[new]
     fn new(a: &Bound<'_, PyAny>, b: &Bound<'_, PyAny>, radius: f64) -> PyResult<Capsule> {
-        let o = Obstacle::Capsule {
+        let c = Capsule {
             a: point(a, "Capsule a")?,
             b: point(b, "Capsule b")?,
             radius,
         };
-        check(o.validate("Capsule"))?;
-        Ok(Capsule { obstacle: o })
+        check(c.obstacle().validate("Capsule"))?;
+        Ok(c)
     }
 
     #[getter]
     fn a<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let Obstacle::Capsule { a, .. } = &self.obstacle else {
-            unreachable!()
-        };
-        PyArray1::from_slice(py, a.coords.as_slice())
+        PyArray1::from_slice(py, self.a.coords.as_slice())
     }
 
     #[getter]
     fn b<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let Obstacle::Capsule { b, .. } = &self.obstacle else {
-            unreachable!()
-        };
-        PyArray1::from_slice(py, b.coords.as_slice())
+        PyArray1::from_slice(py, self.b.coords.as_slice())
     }
 
     #[getter]
     fn radius(&self) -> f64 {
-        let Obstacle::Capsule { radius, .. } = &self.obstacle else {
-            unreachable!()
-        };
-        *radius
+        self.radius
     }
 
     fn __repr__(&self) -> String {
-        let Obstacle::Capsule { a, b, radius } = &self.obstacle else {
-            unreachable!()
-        };
+        let (a, b) = (self.a, self.b);
         format!(
-            "Capsule(a=[{}, {}, {}], b=[{}, {}, {}], radius={radius})",
-            a.x, a.y, a.z, b.x, b.y, b.z
+            "Capsule(a=[{}, {}, {}], b=[{}, {}, {}], radius={})",
+            a.x, a.y, a.z, b.x, b.y, b.z, self.radius
         )
     }
 }
 
 fn obstacle_to_py<'py>(py: Python<'py>, o: &Obstacle) -> PyResult<Bound<'py, PyAny>> {
-    let o = o.clone();
-    Ok(match o {
-        Obstacle::Sphere { .. } => Bound::new(py, Sphere { obstacle: o })?.into_any(),
-        Obstacle::Box { .. } => Bound::new(py, BoxObstacle { obstacle: o })?.into_any(),
-        Obstacle::Capsule { .. } => Bound::new(py, Capsule { obstacle: o })?.into_any(),
+    Ok(match *o {
+        Obstacle::Sphere { center, radius } => {
+            Bound::new(py, Sphere { center, radius })?.into_any()
+        }
+        Obstacle::Box {
+            center,
+            half_extents,
+            rotation,
+        } => Bound::new(
+            py,
+            BoxObstacle {
+                center,
+                half_extents,
+                rotation,
+            },
+        )?
+        .into_any(),
+        Obstacle::Capsule { a, b, radius } => Bound::new(py, Capsule { a, b, radius })?.into_any(),
     })
 }
 
@@ -457,13 +468,13 @@ fn obstacle_to_py<'py>(py: Python<'py>, o: &Obstacle) -> PyResult<Bound<'py, PyA
 /// arguments as keys (`"type"` is taken for `"shape"` too).
 fn obstacle_from_py(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Obstacle> {
     if let Ok(s) = obj.cast::<Sphere>() {
-        return Ok(s.get().obstacle.clone());
+        return Ok(s.get().obstacle());
     }
     if let Ok(s) = obj.cast::<BoxObstacle>() {
-        return Ok(s.get().obstacle.clone());
+        return Ok(s.get().obstacle());
     }
     if let Ok(s) = obj.cast::<Capsule>() {
-        return Ok(s.get().obstacle.clone());
+        return Ok(s.get().obstacle());
     }
     let Ok(d) = obj.cast::<PyDict>() else {
         return Err(value_error(format!(
