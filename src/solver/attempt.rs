@@ -275,22 +275,41 @@ impl Solver {
         total.expect("a path of at least two stages")
     }
 
-    /// An answer `a` (in `self.q`) that reaches the goal but collides: its
-    /// flips, single ones first, then pairs, then all three, and the first
-    /// of them that passes every check replaces it (in `self.q`); else `a`
-    /// stays. `self.frames` is left at the last flip tried.
+    /// An answer `a` (in `self.q`) that reaches the goal but collides: the
+    /// first of its flips that passes every check replaces it (in `self.q`);
+    /// else `a` stays.
     fn flipped(&mut self, setup: &Setup, goal: &Goal, a: Attempt) -> Attempt {
-        if !a.failures.collision_only() || setup.flips.is_empty() {
+        if !a.failures.collision_only() || !setup.flip_collisions {
             return a;
         }
+        self.try_flips(setup, goal, &a, |_, f| f.failures.none())
+            .unwrap_or(a)
+    }
+
+    /// Tries the flips of the answer `a` in `self.q` (single ones first, then
+    /// pairs, then all three): each within limits is verified and handed to
+    /// `take`, and the first it takes is returned, left in `self.q`. Where
+    /// it takes none, `self.q` is the answer again. `self.frames` is left at
+    /// the last flip tried.
+    pub(super) fn try_flips(
+        &mut self,
+        setup: &Setup,
+        goal: &Goal,
+        a: &Attempt,
+        mut take: impl FnMut(&mut Solver, Attempt) -> bool,
+    ) -> Option<Attempt> {
+        let flips = &setup.flippable;
+        if flips.is_empty() {
+            return None;
+        }
         self.q_flip.clone_from(&self.q);
-        let all = 1usize << setup.flips.len();
-        let masks = (1..=setup.flips.len())
-            .flat_map(|k| (1..all).filter(move |m| m.count_ones() as usize == k));
+        let all = 1usize << flips.len();
+        let masks =
+            (1..=flips.len()).flat_map(|k| (1..all).filter(move |m| m.count_ones() as usize == k));
         for mask in masks {
             self.q.clone_from(&self.q_flip);
             let mut exact = true;
-            for (bit, &j) in setup.flips.iter().enumerate() {
+            for (bit, &j) in flips.iter().enumerate() {
                 if mask >> bit & 1 == 1 {
                     exact &= setup.chain.flip(&mut self.q, j, &mut self.frames);
                 }
@@ -298,13 +317,13 @@ impl Solver {
             // Limits first: they cost no parry query.
             if exact && self.within_limits(&setup.chain) {
                 let f = self.verify(setup, goal, a.report, a.residual, a.polish);
-                if f.failures.none() {
-                    return f;
+                if take(self, f) {
+                    return Some(f);
                 }
             }
         }
         self.q.clone_from(&self.q_flip);
-        a
+        None
     }
 
     /// A cheap polish of `self.q`: the closed-form steps only, at most

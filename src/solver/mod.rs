@@ -64,10 +64,13 @@ pub(crate) struct Setup {
     /// Metres per radian of orientation error when starts are ranked by how
     /// close their tip comes to a goal: `0.3 · reach / π`.
     closeness_weight: f64,
-    /// The joints [`Chain::flip`] flips exactly, where an answer in
-    /// collision gets its flips tried (none where there are more than
-    /// [`MAX_FLIPS`] or without collision checks).
-    flips: Vec<usize>,
+    /// The joints [`Chain::flip`] flips exactly (none where there are more
+    /// than [`MAX_FLIPS`]): their flips are tried on an answer in collision
+    /// and offered by [`Solver::solve_many`].
+    flippable: Vec<usize>,
+    /// Whether an answer in collision gets its flips tried (with collision
+    /// checks and [`Tuning::flips`]).
+    flip_collisions: bool,
 }
 
 /// The valid answers a search found: distinct ones, and those that differ
@@ -237,13 +240,11 @@ impl Solver {
             Vec::new()
         };
         let polisher = Polisher::new(&chain);
-        let mut flips = Vec::new();
-        if tuning.flips && collision.is_some() {
-            flips = chain.flippable();
-            if flips.len() > MAX_FLIPS {
-                flips.clear();
-            }
+        let mut flippable = chain.flippable();
+        if flippable.len() > MAX_FLIPS {
+            flippable.clear();
         }
+        let flip_collisions = tuning.flips && collision.is_some();
         let mut graph_settings = tuning.graph.clone();
         graph_settings.margin += config.margin;
         let setup = Setup {
@@ -255,7 +256,8 @@ impl Solver {
             graphs: Default::default(),
             pool: OnceLock::new(),
             closeness_weight: 0.3 * chain.reach() / std::f64::consts::PI,
-            flips,
+            flippable,
+            flip_collisions,
             chain,
             config,
         };
@@ -692,7 +694,7 @@ impl Solver {
         }
         // Nearest first, or the most clearance first; `fast` keeps the order
         // found (a stable sort: ties keep it too).
-        let travel = |s: &(Attempt, Vec<f64>)| self.travel(&s.1, &reference);
+        let travel = |s: &(Attempt, Vec<f64>)| self.distance(&s.1, &reference);
         let wanted_turns = wanted.saturating_sub(found.answers.len());
         let found: Vec<(Attempt, Vec<f64>)> = if many.is_some() {
             let turns = found.turns.into_iter().take(wanted_turns);
@@ -773,7 +775,7 @@ impl Solver {
             return a;
         }
         let mut a = a;
-        let mut travel = self.travel(&self.q, reference);
+        let mut travel = self.distance(&self.q, reference);
         let mut step = 1.0;
         let mut at = self.q.clone();
         for _ in 0..setup.config.tuning.nearest_slide_steps {
@@ -786,7 +788,7 @@ impl Solver {
             self.clamp(&setup.chain);
             let p = self.probe(setup, goal);
             let f = self.verify(setup, goal, a.report, a.residual, Some(p));
-            let t = self.travel(&self.q, reference);
+            let t = self.distance(&self.q, reference);
             if f.failures.none() && t < travel {
                 (a, travel) = (f, t);
                 at.clone_from(&self.q);
@@ -798,8 +800,8 @@ impl Solver {
         a
     }
 
-    /// [`Solver::keep`] for the flips of the valid answer in `self.q` (which
-    /// stays).
+    /// [`Solver::keep`] for the flips of the valid answer `a` in `self.q`
+    /// (which stays).
     fn keep_flips(
         &mut self,
         setup: &Setup,
@@ -809,27 +811,13 @@ impl Solver {
         separation: f64,
         found: &mut Found,
     ) {
-        let flips = setup.chain.flippable();
-        if flips.is_empty() || flips.len() > MAX_FLIPS {
-            return;
-        }
         let answer = self.q.clone();
-        let all = 1usize << flips.len();
-        for mask in 1..all {
-            self.q.clone_from(&answer);
-            let mut exact = true;
-            for (bit, &j) in flips.iter().enumerate() {
-                if mask >> bit & 1 == 1 {
-                    exact &= setup.chain.flip(&mut self.q, j, &mut self.frames);
-                }
+        self.try_flips(setup, goal, a, |s, f| {
+            if f.failures.none() {
+                s.keep(setup, goal, &f, reference, separation, found);
             }
-            if exact && self.within_limits(&setup.chain) {
-                let f = self.verify(setup, goal, a.report, a.residual, a.polish);
-                if f.failures.none() {
-                    self.keep(setup, goal, &f, reference, separation, found);
-                }
-            }
-        }
+            false
+        });
         self.q = answer;
     }
 
@@ -893,7 +881,7 @@ impl Solver {
         };
         Solution {
             status: Status::NotConverged,
-            travel: self.travel(&q, reference),
+            travel: self.distance(&q, reference),
             q,
             position_error,
             orientation_error,
@@ -922,34 +910,33 @@ impl Solver {
         sol.polish = a.polish;
     }
 
-    /// Weighted joint travel from `reference` to `q`, radians.
-    fn travel(&self, q: &[f64], reference: &[f64]) -> f64 {
-        self.distance(q, reference)
-    }
-
     /// [`Solver::distance`] with each difference taken up to whole turns,
     /// into (−π, π].
     fn wrapped_distance(&self, a: &[f64], b: &[f64]) -> f64 {
+        self.weighted(a, b, true)
+    }
+
+    /// Weighted joint-space distance `√Σ wᵢ (aᵢ − bᵢ)²`.
+    pub(super) fn distance(&self, a: &[f64], b: &[f64]) -> f64 {
+        self.weighted(a, b, false)
+    }
+
+    /// `√Σ wᵢ dᵢ²` of the differences `dᵢ = aᵢ − bᵢ`, up to whole turns
+    /// where `wrap` asks.
+    fn weighted(&self, a: &[f64], b: &[f64], wrap: bool) -> f64 {
         use std::f64::consts::{PI, TAU};
         let w = self.options.joint_weights.as_deref();
         a.iter()
             .zip(b)
             .enumerate()
             .map(|(i, (x, y))| {
-                let d = (x - y + PI).rem_euclid(TAU) - PI;
+                let d = if wrap {
+                    (x - y + PI).rem_euclid(TAU) - PI
+                } else {
+                    x - y
+                };
                 w.map_or(1.0, |w| w[i]) * d * d
             })
-            .sum::<f64>()
-            .sqrt()
-    }
-
-    /// Weighted joint-space distance `√Σ wᵢ (aᵢ − bᵢ)²`.
-    pub(super) fn distance(&self, a: &[f64], b: &[f64]) -> f64 {
-        let w = self.options.joint_weights.as_deref();
-        a.iter()
-            .zip(b)
-            .enumerate()
-            .map(|(i, (x, y))| w.map_or(1.0, |w| w[i]) * (x - y) * (x - y))
             .sum::<f64>()
             .sqrt()
     }
