@@ -112,6 +112,29 @@ pub struct Clearance {
     pub other: Body,
 }
 
+/// What [`CollisionModel::sweep`] found on a joint-space motion.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sweep {
+    /// Whether the whole motion provably keeps the margin.
+    pub clear: bool,
+    /// The smallest clearance measured along the motion, its ends included.
+    pub least: Clearance,
+    /// Where `least` was measured, as the fraction `t ∈ [0, 1]` of the motion.
+    pub at: f64,
+    /// A proved lower bound on the clearance over the whole motion (where
+    /// `clear`; else over the part certified before the check stopped).
+    pub bound: f64,
+    /// Clearance queries made between the ends.
+    pub queries: usize,
+}
+
+/// Most clearance queries [`CollisionModel::sweep`] makes on one motion.
+const SWEEP_QUERIES: usize = 4096;
+
+/// Shortest piece of a motion (as a fraction of it) that
+/// [`CollisionModel::sweep`] splits.
+const SWEEP_PIECE: f64 = 1.0 / (1u64 << 24) as f64;
+
 // ---------------------------------------------------------------------------
 // Resolving colliders: fallback capsules.
 // ---------------------------------------------------------------------------
@@ -262,6 +285,8 @@ struct LinkPart {
     part: Part,
     link: usize,
     body: usize,
+    /// Radius about its body's origin of a ball holding the shape.
+    reach: Real,
 }
 
 /// A shape's pose in the base frame, with what the closed forms need: its
@@ -307,6 +332,9 @@ thread_local! {
 #[derive(Clone)]
 pub struct CollisionModel {
     links: Vec<LinkPart>,
+    /// `arm[k]`: the sum of the distances between successive joint origins
+    /// from joint 0 to joint `k` (configuration-independent).
+    arm: Vec<Real>,
     /// Obstacle shapes, placed once and for all.
     obstacles: Vec<(Part, Placed)>,
     /// Self-collision pairs, as indices into `links` (first < second).
@@ -322,10 +350,13 @@ impl CollisionModel {
         for (index, link) in chain.links.iter().enumerate() {
             for c in &link.colliders {
                 if let Some((geom, local)) = collider_geom(c) {
+                    let part = Part::new(geom, to_pose(&(link.offset * c.origin)) * local);
+                    let reach = (part.pose * part.center).length() + part.radius;
                     links.push(LinkPart {
-                        part: Part::new(geom, to_pose(&(link.offset * c.origin)) * local),
+                        part,
                         link: index,
                         body: link.body,
+                        reach,
                     });
                 }
             }
@@ -348,8 +379,13 @@ impl CollisionModel {
                 }
             }
         }
+        let mut arm = vec![0.0; chain.dof()];
+        for k in 1..chain.dof() {
+            arm[k] = arm[k - 1] + chain.joints[k].origin.translation.vector.norm();
+        }
         CollisionModel {
             links,
+            arm,
             obstacles,
             self_pairs,
         }
@@ -412,6 +448,114 @@ impl CollisionModel {
                 });
             }
         });
+    }
+
+    /// A bound on how fast any point of any link shape moves, in metres per
+    /// unit of `t`, while the joints move along `q(t) = q0 + t·dq`, against
+    /// an obstacle (or, for self-collision pairs, against another link).
+    ///
+    /// A point on body `b` moves at `|Σ_{j<b} dq_j · a_j × (p − o_j)|`, and
+    /// `|p − o_j|` is at most the distance from joint `j`'s origin `o_j` to
+    /// the body's origin along the chain (the joint offsets' lengths, fixed)
+    /// plus the radius of a ball about the body's origin holding the shape,
+    /// whatever the configuration.
+    pub fn sweep_rate(&self, dq: &[f64]) -> f64 {
+        let rate = |lp: &LinkPart| -> Real {
+            let end = lp.body.min(dq.len());
+            (0..end)
+                .map(|j| dq[j].abs() * (self.arm[end - 1] - self.arm[j] + lp.reach))
+                .sum()
+        };
+        let mut most: Real = if self.obstacles.is_empty() {
+            0.0
+        } else {
+            self.links.iter().map(rate).fold(0.0, Real::max)
+        };
+        for &(i, j) in &self.self_pairs {
+            most = most.max(rate(&self.links[i]) + rate(&self.links[j]));
+        }
+        most
+    }
+
+    /// Checks the motion from `q0` to `q1` (joint angles moving linearly,
+    /// `q(t) = q0 + t·(q1 − q0)`, as a robot moves between waypoints) for
+    /// clearance `margin`, by conservative advancement: no clearance can
+    /// fall faster than [`CollisionModel::sweep_rate`] `V` per unit `t`, so
+    /// a piece `[t₀, t₁]` whose end clearances `d₀, d₁` satisfy
+    /// `(d₀ − margin) + (d₁ − margin) > V·(t₁ − t₀)` keeps the margin
+    /// throughout, with at least `(d₀ + d₁ − V·(t₁ − t₀)) / 2`; any other
+    /// piece is halved and its middle measured. The check stops, not clear,
+    /// at the first measured clearance below the margin (in time order) or
+    /// where a piece shorter than 2⁻²⁴ of the motion (or 4096 queries) still
+    /// cannot be proved. `ends` are the clearances at `q0` and `q1`;
+    /// `frames` a buffer of one frame per body.
+    pub fn sweep(
+        &self,
+        chain: &Chain,
+        q0: &[f64],
+        q1: &[f64],
+        ends: [Clearance; 2],
+        margin: f64,
+        frames: &mut [Isometry3<f64>],
+    ) -> Sweep {
+        let dq: Vec<f64> = q1.iter().zip(q0).map(|(b, a)| b - a).collect();
+        let rate = self.sweep_rate(&dq);
+        let (mut least, mut at) = if ends[1].distance < ends[0].distance {
+            (ends[1], 1.0)
+        } else {
+            (ends[0], 0.0)
+        };
+        let mut sweep = Sweep {
+            clear: ends.iter().all(|c| c.distance >= margin),
+            least,
+            at,
+            bound: least.distance,
+            queries: 0,
+        };
+        if !sweep.clear {
+            return sweep;
+        }
+        let mut q = q0.to_vec();
+        // Pieces still to prove, the earliest on top.
+        let mut pieces = vec![(0.0, ends[0], 1.0, ends[1])];
+        while let Some((t0, c0, t1, c1)) = pieces.pop() {
+            let len = t1 - t0;
+            let slack = (c0.distance - margin) + (c1.distance - margin);
+            if slack > rate * len {
+                sweep.bound = sweep
+                    .bound
+                    .min(0.5 * (c0.distance + c1.distance - rate * len));
+                continue;
+            }
+            if len < SWEEP_PIECE || sweep.queries >= SWEEP_QUERIES {
+                sweep.clear = false;
+                sweep.bound = sweep.bound.min(margin);
+                break;
+            }
+            let tm = 0.5 * (t0 + t1);
+            for ((x, a), d) in q.iter_mut().zip(q0).zip(&dq) {
+                *x = a + tm * d;
+            }
+            chain.body_frames(&q, frames);
+            sweep.queries += 1;
+            let Some(cm) = self.clearance(chain, frames) else {
+                break;
+            };
+            if cm.distance < least.distance {
+                (least, at) = (cm, tm);
+            }
+            if cm.distance.is_nan() || cm.distance < margin {
+                sweep.clear = false;
+                (least, at) = (cm, tm);
+                sweep.bound = sweep.bound.min(cm.distance);
+                break;
+            }
+            pieces.push((tm, cm, t1, c1));
+            pieces.push((t0, c0, tm, cm));
+        }
+        sweep.least = least;
+        sweep.at = at;
+        sweep
     }
 
     /// Calls `f` on every pair that is checked, placed at body poses

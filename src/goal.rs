@@ -103,6 +103,110 @@ impl Goal {
         finite_point("goal position", position.into()).map(Goal::Position)
     }
 
+    /// The goal a fraction `t ∈ [0, 1]` of the way from `self` to `other`:
+    /// positions interpolated linearly, orientations (and aim directions) by
+    /// slerp. Goals of different kinds do not mix: `None`.
+    ///
+    /// ```
+    /// use edmik::Goal;
+    /// let a = Goal::from_rpy([0.4, 0.0, 0.3], [0.0, 0.0, 0.0])?;
+    /// let b = Goal::from_rpy([0.6, 0.0, 0.3], [0.0, 0.0, 1.0])?;
+    /// let Some(Goal::Pose(m)) = a.between(&b, 0.5) else { panic!() };
+    /// assert!((m.translation.x - 0.5).abs() < 1e-12);
+    /// assert!((m.rotation.angle() - 0.5).abs() < 1e-12);
+    /// # Ok::<(), edmik::Error>(())
+    /// ```
+    pub fn between(&self, other: &Goal, t: f64) -> Option<Goal> {
+        let lerp = |a: &Point3<f64>, b: &Point3<f64>| a + (b - a) * t;
+        Some(match (self, other) {
+            (Goal::Pose(a), Goal::Pose(b)) => {
+                let (pa, pb) = (
+                    Point3::from(a.translation.vector),
+                    b.translation.vector.into(),
+                );
+                let rotation = a
+                    .rotation
+                    .try_slerp(&b.rotation, t, 1e-12)
+                    .unwrap_or(if t < 0.5 { a.rotation } else { b.rotation });
+                Goal::Pose(Isometry3::from_parts(
+                    Translation3::from(lerp(&pa, &pb).coords),
+                    rotation,
+                ))
+            }
+            (Goal::Position(a), Goal::Position(b)) => Goal::Position(lerp(a, b)),
+            (
+                Goal::Aim {
+                    position: pa,
+                    direction: da,
+                },
+                Goal::Aim {
+                    position: pb,
+                    direction: db,
+                },
+            ) => Goal::Aim {
+                position: lerp(pa, pb),
+                direction: da
+                    .try_slerp(db, t, 1e-12)
+                    .unwrap_or(if t < 0.5 { *da } else { *db }),
+            },
+            _ => return None,
+        })
+    }
+
+    /// The waypoints of a straight tool move from pose `from` to pose `to`:
+    /// evenly spaced, at most `step` metres and `turn` radians apart (the
+    /// orientation slerped), both ends included. An error where `step` or
+    /// `turn` is not a positive finite number, or the move needs more than a
+    /// million waypoints.
+    ///
+    /// ```
+    /// use edmik::Goal;
+    /// use edmik::nalgebra::{Isometry3, Vector3};
+    /// let from = Isometry3::translation(0.5, 0.0, 0.3);
+    /// let to = Isometry3::translation(0.5, 0.2, 0.3);
+    /// let line = Goal::line(&from, &to, 0.001, 0.01)?;
+    /// assert_eq!(line.len(), 201); // 20 cm at 1 mm
+    /// # Ok::<(), edmik::Error>(())
+    /// ```
+    pub fn line(
+        from: &Isometry3<f64>,
+        to: &Isometry3<f64>,
+        step: f64,
+        turn: f64,
+    ) -> Result<Vec<Goal>> {
+        for (name, v) in [("step", step), ("turn", turn)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::Invalid(format!(
+                    "line {name}: must be a positive finite number, got {v}"
+                )));
+            }
+        }
+        for (name, p) in [("from", from), ("to", to)] {
+            let finite = p.translation.vector.iter().all(|x| x.is_finite())
+                && p.rotation.coords.iter().all(|x| x.is_finite());
+            if !finite {
+                return Err(Error::Invalid(format!(
+                    "line {name}: the pose must be finite numbers"
+                )));
+            }
+        }
+        let length = (to.translation.vector - from.translation.vector).norm();
+        let angle = from.rotation.angle_to(&to.rotation);
+        // Rounding must not add a waypoint: 0.2 / 0.001 is 200.00000000000003.
+        let pieces = ((length / step).max(angle / turn) - 1e-9).ceil().max(1.0);
+        if pieces > 1e6 {
+            return Err(Error::Invalid(format!(
+                "line: {length:.3} m and {angle:.3} rad at {step} m and {turn} rad a step \
+                 need {pieces} waypoints, more than a million"
+            )));
+        }
+        let n = pieces as usize;
+        let (a, b) = (Goal::Pose(*from), Goal::Pose(*to));
+        Ok((0..=n)
+            .map(|i| a.between(&b, i as f64 / n as f64).expect("two poses"))
+            .collect())
+    }
+
     /// The goal of `kind` that configuration `q` of `chain` reaches: the tip
     /// pose, its position, or its position and z axis.
     pub fn reached(chain: &Chain, q: &[f64], kind: GoalKind) -> Goal {

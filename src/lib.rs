@@ -23,7 +23,9 @@
 //! tolerances, seed) may change between solves. A [`Solution`] carries a
 //! [`Status`]: numerical outcomes are statuses, bad input is an [`Error`]. A
 //! [`Scene`] file bundles a robot, obstacles, goals and options, and
-//! [`Solver::from_scene`] builds its solver.
+//! [`Solver::from_scene`] builds its solver. [`Solver::path`] follows the
+//! tool along waypoints ([`Goal::line`]: a straight move) with no joint
+//! jumps and the motion between them checked for collisions.
 //!
 //! # The problem
 //!
@@ -86,8 +88,9 @@ pub use obstacle::Obstacle;
 pub use robot::{Chain, ChainKind, Collider, Joint, Limits, Link, Shape};
 pub use scene::Scene;
 pub use solver::{
-    Config, Continuation, Failures, Options, OrientationTolerance, PositionTolerance, Prefer,
-    Solution, Solver, Status, Tolerance, Tuning, Validity,
+    Config, Continuation, Failures, Options, OrientationTolerance, PathAnswer, PathClearance,
+    PathFailure, PathPoint, PathSettings, PathStop, PositionTolerance, Prefer, Solution, Solver,
+    Status, Tolerance, Tuning, Validity,
 };
 
 pub use nalgebra;

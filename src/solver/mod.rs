@@ -18,6 +18,7 @@
 
 mod attempt;
 mod config;
+mod path;
 mod solution;
 mod starts;
 
@@ -25,6 +26,7 @@ pub use config::{
     Anchors, Config, Continuation, GraphSettings, Options, OrientationTolerance, PolishSettings,
     PositionTolerance, Preconditioner, Prefer, QpMode, Tolerance, TrustRegionSettings, Tuning,
 };
+pub use path::{PathAnswer, PathClearance, PathFailure, PathPoint, PathSettings, PathStop};
 pub use solution::{Failures, Solution, Status};
 
 use std::sync::{Arc, OnceLock};
