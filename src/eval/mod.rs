@@ -1,12 +1,16 @@
 //! Evaluations, the outer ring behind the command line: the paper's Table 1
 //! and the free-space suite ([`run_row`] over [`table_rows`]), and batch runs
 //! over scenes ([`run_batch`]: goals drawn by index, solved in chunks, one
-//! [`Record`] per goal, shards and their merge), with timing statistics.
+//! [`Record`] per goal, shards and their merge), the path benchmark
+//! ([`run_lines`]: straight tool moves with known continuous paths), with
+//! timing statistics.
 
 mod batch;
+mod paths;
 mod table;
 
 pub use batch::*;
+pub use paths::*;
 pub use table::*;
 
 use std::time::Duration;

@@ -380,7 +380,7 @@ impl Solver {
     /// contacts as constraints or not. Probes and the first polish of a
     /// non-redundant chain leave them out: its solution is isolated, polish
     /// cannot steer it past an obstacle, and parry judges where it lands.
-    fn polish_with(
+    pub(super) fn polish_with(
         &mut self,
         setup: &Setup,
         goal: &Goal,

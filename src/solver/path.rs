@@ -457,16 +457,13 @@ impl Solver {
             self.options = steps;
             for sol in candidates {
                 if sol.status != Status::Solved {
-                    let mut trace = Trace::new();
-                    let point = self.point_at(&waypoints[0], 0.0, Some(0), &sol.q);
-                    let failure = self.failure_of_solution(&sol, point.s);
-                    trace.points.clear();
-                    best = Some((trace, Some(failure)));
+                    // No valid answer: the one element says why.
+                    best = Some((Trace::new(), Some(self.failure_of_solution(&sol, 0.0))));
                     break;
                 }
                 tries += 1;
                 let mut trace = Trace::new();
-                let point = self.point_at(&waypoints[0], 0.0, Some(0), &sol.q);
+                let point = self.point_at(&waypoints[0], 0.0, Some(0), &sol.q, sol.clearance);
                 trace.push(point, sol.clearance);
                 let failure = self.follow_path(&setup, waypoints, &mut trace, settings);
                 let better = best.as_ref().is_none_or(|(b, _)| trace.reached > b.reached);
@@ -519,7 +516,7 @@ impl Solver {
         let a = self.verify(setup, &first, None, 0.0, None);
         let at_first = a.failures.none();
         let s = if at_first { 0.0 } else { -1.0 };
-        let mut point = self.point_at(&waypoints[0], s, None, q0);
+        let mut point = self.point_at(&waypoints[0], s, None, q0, a.clearance);
         if at_first {
             point.waypoint = Some(0);
         }
@@ -599,7 +596,7 @@ impl Solver {
         match verdict {
             Ok((a, q, sweep)) => {
                 let waypoint = (to.1.fract() == 0.0 && to.1 >= 0.0).then_some(to.1 as usize);
-                let point = self.point_at(to.0, to.1, waypoint, &q);
+                let point = self.point_at(to.0, to.1, waypoint, &q, a.clearance);
                 if let Some(sweep) = sweep {
                     trace.queries += sweep.queries;
                     trace.note(sweep.least, from.1 + sweep.at * (to.1 - from.1));
@@ -638,10 +635,23 @@ impl Solver {
     ) -> std::result::Result<(Attempt, Vec<f64>, Option<Sweep>), PathStop> {
         let chain = &setup.chain;
         let goal = self.options.tolerance.solved_goal(asked);
-        // Polish from the point before; where it fails, one attempt from it.
+        // Polish from the point before, without contact constraints first
+        // (a step rarely needs them, and they cost most of a step among
+        // obstacles), then with them; where both fail, one attempt from it.
         self.q.copy_from_slice(q_from);
-        let p = self.polish(setup, &goal);
-        let mut a = self.verify(setup, &goal, None, 0.0, Some(p));
+        let mut a = if setup.collision.is_some() {
+            let ps = setup.config.tuning.polish.clone();
+            let p = self.polish_with(setup, &goal, ps, false);
+            self.verify(setup, &goal, None, 0.0, Some(p))
+        } else {
+            let p = self.polish(setup, &goal);
+            self.verify(setup, &goal, None, 0.0, Some(p))
+        };
+        if setup.collision.is_some() && !a.failures.none() {
+            self.q.copy_from_slice(q_from);
+            let p = self.polish(setup, &goal);
+            a = self.verify(setup, &goal, None, 0.0, Some(p));
+        }
         let mut limit = None;
         if !a.failures.none() {
             if a.failures.pose_only() {
@@ -708,18 +718,21 @@ impl Solver {
         moved + setup.closeness_weight * turned
     }
 
-    /// The point of configuration `q` for the goal `asked` at `s`.
-    fn point_at(&mut self, asked: &Goal, s: f64, waypoint: Option<usize>, q: &[f64]) -> PathPoint {
+    /// The point of configuration `q`, whose clearance is `clearance`, for
+    /// the goal `asked` at `s`.
+    fn point_at(
+        &mut self,
+        asked: &Goal,
+        s: f64,
+        waypoint: Option<usize>,
+        q: &[f64],
+        clearance: Option<Clearance>,
+    ) -> PathPoint {
         let goal = self.options.tolerance.solved_goal(asked);
         let chain = &self.setup.chain;
         chain.body_frames(q, &mut self.frames);
         let (position_error, orientation_error) = goal.errors(&chain.tip_pose(&self.frames));
-        let clearance = self
-            .setup
-            .collision
-            .as_ref()
-            .and_then(|c| c.clearance(chain, &self.frames))
-            .map(|c| c.distance);
+        let clearance = clearance.map(|c| c.distance);
         PathPoint {
             s,
             waypoint,
