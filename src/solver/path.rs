@@ -159,6 +159,9 @@ pub enum PathStop {
         step: f64,
         /// The threshold it broke, radians.
         threshold: f64,
+        /// Whether the relative check (the jump factor) broke, not the
+        /// absolute one.
+        relative: bool,
     },
     /// The validity check rejected the waypoint's answer.
     Rejected,
@@ -678,6 +681,7 @@ impl Solver {
                 joint,
                 step,
                 threshold: settings.step_of(joint),
+                relative: false,
             });
         let relative = || {
             let travel = self.distance(&q, q_from);
@@ -688,6 +692,7 @@ impl Solver {
                 joint: most.map_or(0, |m| m.0),
                 step: travel,
                 threshold: allowed,
+                relative: true,
             })
         };
         if let Some(jump) = absolute.or_else(relative) {
@@ -820,9 +825,21 @@ impl Solver {
                 joint,
                 step,
                 threshold,
+                relative: false,
             } => format!(
-                "{at}: joint {} would jump {step:.4} rad (threshold {threshold:.4} rad), \
-                 a branch change or a singularity",
+                "{at}: joint {} would move {step:.4} rad in one step, more than \
+                 {threshold:.4} rad (a branch change or a singularity)",
+                joints[*joint].name
+            ),
+            PathStop::Jump {
+                joint,
+                step,
+                threshold,
+                relative: true,
+            } => format!(
+                "{at}: the joints would travel {step:.3e} rad in one step, more than the \
+                 jump factor allows ({threshold:.3e} rad, against the mean step so far; joint \
+                 {} moves most): a singularity or a branch change",
                 joints[*joint].name
             ),
             PathStop::Rejected => format!("{at}: the validity check rejected the answer"),
