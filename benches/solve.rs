@@ -1,8 +1,10 @@
 //! One solve of each table row (its protocol: one attempt from the zero
 //! configuration, 32 goals in turn), forward kinematics, graph building, the
 //! per-iteration cost of the Riemannian solver against the number of known
-//! distances (planar-10/100/1000), a planner's warm start, and the planner
-//! queries (several solutions, `nearest` against `fast`).
+//! distances (planar-10/100/1000), a planner's warm start, the planner
+//! queries (several solutions, `nearest` against `fast`), and Cartesian
+//! paths (20 cm lines at 1 mm, per waypoint, free space and among
+//! obstacles).
 //!
 //! `cargo bench --bench solve`; robots from the project's `scenes/robots/`.
 
@@ -274,12 +276,54 @@ fn queries(c: &mut Criterion) {
     }
 }
 
+/// Cartesian paths: 20 cm straight tool moves at 1 mm steps (201
+/// waypoints) with known continuous configuration paths
+/// ([`edmik::eval::line_case`]), followed from their start; 8 lines in turn
+/// each, throughput in waypoints. The UR10 and the Panda in free space, and
+/// in the bundled cube scenes (motion checks included).
+fn paths(c: &mut Criterion) {
+    let mut group = c.benchmark_group("paths");
+    let scenes = [
+        ("ur10 free", "scenes/ur10-cube.toml", false),
+        ("panda free", "scenes/panda-cube.toml", false),
+        ("ur10 cube", "scenes/ur10-cube.toml", true),
+        ("panda cube", "scenes/panda-cube.toml", true),
+    ];
+    for (name, file, obstacles) in scenes {
+        let scene = edmik::Scene::load(file).expect("bundled scene");
+        let mut solver = if obstacles {
+            Solver::from_scene(&scene).expect("bundled scene")
+        } else {
+            Solver::new(scene.chain.clone(), Config::default()).expect("default config")
+        };
+        let lines: Vec<_> = (0..8)
+            .map(|i| edmik::eval::line_case(&mut solver, 11, i, 0.2, 0.001).expect("a line"))
+            .collect();
+        let settings = edmik::PathSettings::default();
+        group.throughput(Throughput::Elements(lines[0].waypoints.len() as u64));
+        let mut i = 0;
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                i = (i + 1) % lines.len();
+                let l = &lines[i];
+                black_box(
+                    solver
+                        .path(&l.waypoints, Some(&l.start), &settings)
+                        .expect("valid path"),
+                )
+            })
+        });
+    }
+    group.finish();
+}
+
 criterion_group!(
     benches,
     solve_rows,
     kinematics,
     per_iteration,
     warm_start,
-    queries
+    queries,
+    paths
 );
 criterion_main!(benches);
