@@ -212,6 +212,67 @@ class Solver:
         ``orientation_error``, ``time_ms``. ``threads=None`` uses rayon's
         global pool: RAYON_NUM_THREADS if set before the first parallel
         call, else one thread per core."""
+    def path(
+        self,
+        waypoints: ArrayLike,
+        q0: Optional[ArrayLike] = None,
+        max_joint_step: float = 0.1,
+        jump_factor: float = 10.0,
+        refinements: int = 6,
+        start_candidates: int = 8,
+    ) -> Path:
+        """Follows the tool through ``waypoints`` ((N, 4, 4) poses, or a
+        sequence of poses; ``line`` makes a straight move) with no joint
+        moving more than ``max_joint_step`` rad between points nor faster
+        than ``jump_factor`` times its mean rate, each failing step halved
+        up to ``refinements`` times, and the motion between points proved
+        collision-free. From ``q0`` (the robot's current configuration), or
+        from whichever of ``start_candidates`` solutions of the first
+        waypoint completes the most. Raises ValueError on bad input; a path
+        that cannot be completed returns how far it got (``stop``)."""
+
+class Path:
+    """The answer to ``Solver.path``; true when complete."""
+
+    @property
+    def complete(self) -> bool: ...
+    @property
+    def fraction(self) -> float:
+        """Waypoints reached / waypoints asked."""
+    @property
+    def reached(self) -> int: ...
+    @property
+    def q(self) -> np.ndarray:
+        """The joint path, (M, dof)."""
+    @property
+    def s(self) -> np.ndarray:
+        """Where along the waypoints each point lies: i at waypoint i,
+        fractions between (refinement), -1 for the start."""
+    @property
+    def waypoint(self) -> np.ndarray:
+        """The waypoint each point reaches, -1 for added points and the start."""
+    @property
+    def stop(self) -> Optional[dict[str, Any]]:
+        """None, or ``waypoint``, ``s``, ``reason`` (unreachable, limit,
+        collision, jump, rejected, not_converged) and ``message``."""
+    @property
+    def min_clearance(self) -> Optional[Tuple[float, str]]:
+        """The least clearance along the motion and between what."""
+    @property
+    def clearance_bound(self) -> Optional[float]:
+        """A proved lower bound on the clearance over the whole motion."""
+    @property
+    def largest_joint_step(self) -> float: ...
+    @property
+    def time_ms(self) -> float: ...
+    def to_dict(self) -> dict[str, Any]:
+        """The fields of ``edmik path --json`` for this path."""
+    def __bool__(self) -> bool: ...
+    def __len__(self) -> int: ...
+
+def line(start: Pose, end: Pose, step: float = 0.001, turn: float = 0.01) -> np.ndarray:
+    """The waypoints of a straight tool move, at most ``step`` metres and
+    ``turn`` radians apart, both ends included: (N, 4, 4)."""
 
 class Scene:
     """A scene file: robot, obstacles, goals and options."""

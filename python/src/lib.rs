@@ -713,6 +713,194 @@ impl Solution {
 }
 
 // ---------------------------------------------------------------------------
+// Cartesian paths.
+// ---------------------------------------------------------------------------
+
+/// The answer to `Solver.path`: the joint path and how far it got.
+#[pyclass(frozen, module = "edmik")]
+struct Path {
+    answer: engine::PathAnswer,
+    dof: usize,
+}
+
+#[pymethods]
+impl Path {
+    /// Whether every waypoint was reached.
+    #[getter]
+    fn complete(&self) -> bool {
+        self.answer.complete()
+    }
+
+    /// Waypoints reached / waypoints asked.
+    #[getter]
+    fn fraction(&self) -> f64 {
+        self.answer.fraction
+    }
+
+    /// Waypoints reached, in order from the first.
+    #[getter]
+    fn reached(&self) -> usize {
+        self.answer.reached
+    }
+
+    /// The joint path, (M, dof): the start where it is not at the first
+    /// waypoint, the waypoints reached and the points refinement added.
+    #[getter]
+    fn q<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let points = &self.answer.points;
+        let q: Vec<f64> = points.iter().flat_map(|p| p.q.iter().copied()).collect();
+        PyArray1::from_vec(py, q)
+            .reshape([points.len(), self.dof])
+            .map_err(value_error)
+    }
+
+    /// Where along the waypoints each point lies (M,): i at waypoint i,
+    /// fractions between, −1 for the start.
+    #[getter]
+    fn s<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_iter(py, self.answer.points.iter().map(|p| p.s))
+    }
+
+    /// The waypoint each point reaches (M,), −1 for added points and the
+    /// start.
+    #[getter]
+    fn waypoint<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
+        let w = self.answer.points.iter();
+        PyArray1::from_iter(py, w.map(|p| p.waypoint.map_or(-1, |w| w as i64)))
+    }
+
+    /// Where and why the path stopped: None, or a dict with `waypoint`,
+    /// `s`, `reason` and `message`.
+    #[getter]
+    fn stop<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(f) = &self.answer.failure else {
+            return Ok(None);
+        };
+        let d = PyDict::new(py);
+        d.set_item("waypoint", f.waypoint)?;
+        d.set_item("s", f.s)?;
+        d.set_item("reason", f.reason.as_str())?;
+        d.set_item("message", &f.message)?;
+        Ok(Some(d))
+    }
+
+    /// The least clearance along the motion and between what, or None
+    /// without collision checks.
+    #[getter]
+    fn min_clearance(&self) -> Option<(f64, String)> {
+        let c = self.answer.least_clearance.as_ref()?;
+        Some((c.distance, c.between.clone()))
+    }
+
+    /// A proved lower bound on the clearance over the whole motion.
+    #[getter]
+    fn clearance_bound(&self) -> Option<f64> {
+        self.answer.clearance_bound
+    }
+
+    /// Largest move of any joint between consecutive points, radians.
+    #[getter]
+    fn largest_joint_step(&self) -> f64 {
+        self.answer.largest_joint_step
+    }
+
+    /// Wall-clock time of the query, milliseconds.
+    #[getter]
+    fn time_ms(&self) -> f64 {
+        self.answer.time.as_secs_f64() * 1e3
+    }
+
+    /// The fields of `edmik path --json` for this path.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let text = serde_json::to_string(&self.answer).map_err(value_error)?;
+        PyModule::import(py, "json")?
+            .getattr("loads")?
+            .call1((text,))
+    }
+
+    fn __bool__(&self) -> bool {
+        self.answer.complete()
+    }
+
+    fn __len__(&self) -> usize {
+        self.answer.points.len()
+    }
+
+    fn __repr__(&self) -> String {
+        let a = &self.answer;
+        let stop = a
+            .failure
+            .as_ref()
+            .map_or(String::new(), |f| format!(", stop={:?}", f.message));
+        format!(
+            "Path(complete={}, reached={}/{}, points={}, largest_joint_step={:.4}{stop}, time_ms={:.3})",
+            if a.complete() { "True" } else { "False" },
+            a.reached,
+            a.waypoints,
+            a.points.len(),
+            a.largest_joint_step,
+            self.time_ms()
+        )
+    }
+}
+
+/// Waypoints of a pose array: (N, 4, 4) or a sequence of poses.
+fn waypoints_from_py(obj: &Bound<'_, PyAny>) -> PyResult<Vec<Goal>> {
+    if let Ok((shape, v)) = floats(obj, "waypoints")
+        && let [n, 4, 4] = shape.as_slice()
+    {
+        return (0..*n)
+            .map(|i| {
+                pose_from_matrix(&v[16 * i..16 * i + 16], &format!("waypoints[{i}]"))
+                    .map(Goal::Pose)
+            })
+            .collect();
+    }
+    let mut out = Vec::new();
+    for (i, item) in obj.try_iter()?.enumerate() {
+        out.push(goal_from_py(&item?, &format!("waypoints[{i}]"))?);
+    }
+    Ok(out)
+}
+
+/// The waypoints of a straight tool move from pose `start` to pose `end`,
+/// at most `step` metres and `turn` radians apart: an (N, 4, 4) array.
+#[pyfunction]
+#[pyo3(signature = (start, end, step = 0.001, turn = 0.01))]
+fn line<'py>(
+    py: Python<'py>,
+    start: &Bound<'py, PyAny>,
+    end: &Bound<'py, PyAny>,
+    step: f64,
+    turn: f64,
+) -> PyResult<Bound<'py, PyAny>> {
+    let pose = |obj: &Bound<'py, PyAny>, what: &str| match goal_from_py(obj, what)? {
+        Goal::Pose(p) => Ok(p),
+        _ => Err(value_error(format!(
+            "{what}: a pose (4×4 or position and quaternion), not a position"
+        ))),
+    };
+    let goals = check(Goal::line(
+        &pose(start, "start")?,
+        &pose(end, "end")?,
+        step,
+        turn,
+    ))?;
+    let mut v = Vec::with_capacity(16 * goals.len());
+    for g in &goals {
+        let Goal::Pose(p) = g else {
+            unreachable!("a line of poses")
+        };
+        let m = p.to_homogeneous();
+        v.extend((0..4).flat_map(|i| (0..4).map(move |j| m[(i, j)])));
+    }
+    Ok(PyArray1::from_vec(py, v)
+        .reshape([goals.len(), 4, 4])
+        .map_err(value_error)?
+        .into_any())
+}
+
+// ---------------------------------------------------------------------------
 // Solver.
 // ---------------------------------------------------------------------------
 
@@ -968,6 +1156,39 @@ impl Solver {
             s.solve_many(&goal, &start, k, min_separation)
         });
         Ok(check(sols)?.into_iter().map(|s| self.answer(s)).collect())
+    }
+
+    /// Follows the tool through `waypoints` ((N, 4, 4) poses, or a
+    /// sequence of poses or positions; `edmik.line` makes a straight move)
+    /// with no joint jumps, the motion between points checked for
+    /// collisions: from `q0` (the robot's current configuration) or, without
+    /// it, from the solution of the first waypoint that completes the most.
+    #[pyo3(signature = (waypoints, q0 = None, max_joint_step = 0.1, jump_factor = 10.0, refinements = 6, start_candidates = 8))]
+    #[allow(clippy::too_many_arguments)]
+    fn path(
+        &self,
+        py: Python<'_>,
+        waypoints: &Bound<'_, PyAny>,
+        q0: Option<&Bound<'_, PyAny>>,
+        max_joint_step: f64,
+        jump_factor: f64,
+        refinements: u32,
+        start_candidates: usize,
+    ) -> PyResult<Path> {
+        let goals = waypoints_from_py(waypoints)?;
+        let start = self.start(q0, "q0")?;
+        let settings = engine::PathSettings {
+            max_joint_step: vec![max_joint_step],
+            jump_factor,
+            refinements,
+            start_candidates,
+            ..engine::PathSettings::default()
+        };
+        let answer = self.with(py, |s| s.path(&goals, start.as_deref(), &settings));
+        Ok(Path {
+            answer: check(answer)?,
+            dof: self.base.chain().dof(),
+        })
     }
 
     /// Solves every pose of an (N, 4, 4) array (or positions, (N, 3)) in
@@ -1247,6 +1468,8 @@ fn edmik(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Status>()?;
     m.add_class::<Solution>()?;
     m.add_class::<Solver>()?;
+    m.add_class::<Path>()?;
+    m.add_function(wrap_pyfunction!(line, m)?)?;
     m.add_class::<Scene>()?;
     m.add_function(wrap_pyfunction!(load_scene, m)?)?;
     m.add_function(wrap_pyfunction!(batch, m)?)?;

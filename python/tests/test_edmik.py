@@ -375,3 +375,51 @@ def test_status_members():
     assert codes == list(range(6))
     assert edmik.Status.NO_COLLISION_FREE_SOLUTION.label == "no_collision_free_solution"
     assert edmik.Status.SOLVED != edmik.Status.REJECTED
+
+
+def test_path_follows_a_straight_line_from_the_current_configuration():
+    r = robot()
+    q0 = np.array([0.3, -1.2, 1.4, -1.8, -1.5, 0.2])
+    start = r.fk(q0)
+    end = start.copy()
+    end[2, 3] += 0.1
+    waypoints = edmik.line(start, end, step=0.001)
+    assert waypoints.shape == (101, 4, 4)
+    solver = edmik.Solver(r, obstacles=[edmik.Sphere([2.0, 2.0, 2.0], 0.1)])
+    path = solver.path(waypoints, q0=q0)
+    assert path and path.complete and path.reached == 101 and path.fraction == 1.0
+    assert path.stop is None
+    q = path.q
+    assert q.shape == (len(path), 6)
+    assert np.array_equal(q[0], q0)
+    assert np.max(np.abs(np.diff(q, axis=0))) <= 0.1
+    assert path.largest_joint_step == pytest.approx(np.max(np.abs(np.diff(q, axis=0))))
+    for qi, w in zip(q, path.waypoint):
+        assert np.allclose(r.fk(qi), waypoints[w], atol=1e-6)
+    assert path.clearance_bound is not None and path.clearance_bound > 0
+    assert path.to_dict()["status"] == "complete"
+
+
+def test_path_through_an_obstacle_stops_and_says_where():
+    r = robot()
+    q0 = np.array([0.3, -1.2, 1.4, -1.8, -1.5, 0.2])
+    start = r.fk(q0)
+    end = start.copy()
+    end[:3, 3] += 0.2 * start[:3, 0]  # along the tool's x axis
+    waypoints = edmik.line(start, end)
+    ball = edmik.Sphere(start[:3, 3] + 0.12 * start[:3, 0], 0.02)
+    path = edmik.Solver(r, obstacles=[ball]).path(waypoints, q0=q0)
+    assert not path and 0 < path.reached < 120
+    assert path.stop["reason"] == "collision"
+    assert "obstacle 0" in path.stop["message"]
+    assert path.to_dict()["status"] == "partial"
+
+
+def test_path_rejects_bad_input():
+    solver = edmik.Solver(robot())
+    with pytest.raises(ValueError, match="no waypoints"):
+        solver.path(np.zeros((0, 4, 4)))
+    with pytest.raises(ValueError, match="max_joint_step"):
+        solver.path([np.eye(4)], max_joint_step=-1.0)
+    with pytest.raises(ValueError, match="step"):
+        edmik.line(np.eye(4), np.eye(4), step=0.0)
