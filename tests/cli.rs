@@ -501,3 +501,185 @@ fn solve_answers_several_solutions_a_free_axis_and_nearest_in_json() {
     assert_ne!(code, 0);
     assert!(err.contains("closest"), "{err}");
 }
+
+#[test]
+fn path_json_follows_the_bundled_line() {
+    let dof = edmik::Scene::load("scenes/ur10-path.toml")
+        .unwrap()
+        .chain
+        .dof();
+    let (code, out, err) = edmik(&[
+        "path",
+        "scenes/ur10-path.toml",
+        "--json",
+        "--time-budget-ms",
+        "0",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v = json(&out);
+    assert_eq!(v["scene"], "ur10-path");
+    assert_eq!(v["robot"], "ur10");
+    let paths = v["paths"].as_array().unwrap();
+    assert_eq!(paths.len(), 1);
+    let p = &paths[0];
+    assert_eq!(p["name"], "down-20cm");
+    assert_eq!(p["index"], 0);
+    assert_eq!(p["status"], "complete", "{p}");
+    assert!(p["stop"].is_null());
+    assert_eq!(p["waypoints"], 201);
+    assert_eq!(p["reached"], 201);
+    assert_eq!(p["fraction"], 1.0);
+    for f in [
+        "min_clearance",
+        "min_clearance_s",
+        "min_clearance_between",
+        "clearance_bound",
+        "largest_joint_step",
+        "refined",
+        "starts_tried",
+        "sweep_queries",
+        "time_ms",
+        "setup_ms",
+        "us_per_waypoint",
+    ] {
+        assert!(!p[f].is_null(), "missing {f} in {p}");
+    }
+    // The scene's margin (1 cm) holds over the whole motion, and no joint
+    // moves more than the path's max_joint_step (0.05) a point.
+    assert!(p["clearance_bound"].as_f64().unwrap() >= 0.01, "{p}");
+    assert!(p["min_clearance"].as_f64().unwrap() >= p["clearance_bound"].as_f64().unwrap());
+    assert!(p["largest_joint_step"].as_f64().unwrap() <= 0.05);
+    let points = p["points"].as_array().unwrap();
+    assert!(points.len() > 200, "{} points", points.len());
+    for pt in points {
+        assert_eq!(pt["q"].as_array().unwrap().len(), dof, "{pt}");
+        for f in ["s", "position_error", "orientation_error", "clearance"] {
+            assert!(pt[f].is_number(), "missing {f} in {pt}");
+        }
+    }
+    // The start (6 mm from the line) first, then every waypoint in order.
+    assert_eq!(points[0]["s"], -1.0);
+    let reached: Vec<u64> = points
+        .iter()
+        .filter_map(|pt| pt["waypoint"].as_u64())
+        .collect();
+    assert_eq!(reached, (0..201).collect::<Vec<u64>>());
+    // The text summary; a path picked by name or index.
+    let (code, out, err) = edmik(&["path", "scenes/ur10-path.toml", "--path", "down-20cm"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("path down-20cm: complete, 201/201 waypoints"),
+        "{out}"
+    );
+    assert!(
+        out.contains("least clearance") && out.contains("µs per waypoint"),
+        "{out}"
+    );
+    let (code, out, err) = edmik(&["path", "scenes/ur10-path.toml", "--path", "0", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(json(&out)["paths"][0]["name"], "down-20cm");
+    let (code, _, err) = edmik(&["path", "scenes/ur10-path.toml", "--path", "sideways"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("sideways") && err.contains("down-20cm"),
+        "{err}"
+    );
+    // The command line's settings over the scene's: smaller joint steps,
+    // the steps that break them halved.
+    let (code, out, err) = edmik(&[
+        "path",
+        "scenes/ur10-path.toml",
+        "--json",
+        "--time-budget-ms",
+        "0",
+        "--max-joint-step",
+        "0.002",
+    ]);
+    assert!(code == 0 || code == 1, "{err}");
+    let p = &json(&out)["paths"][0];
+    assert!(p["largest_joint_step"].as_f64().unwrap() <= 0.002, "{p}");
+    assert!(p["refined"].as_u64().unwrap() > 0, "{p}");
+    let (code, _, err) = edmik(&[
+        "path",
+        "scenes/ur10-path.toml",
+        "--max-joint-step",
+        "0.1,0.1",
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("--max-joint-step") && err.contains("2 values"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_partial_path_exits_non_zero_and_says_where_it_stopped() {
+    let dir = common::scratch("cli-path");
+    let urdf = common::robots().join("ur10.urdf");
+    let scene = dir.join("far.toml");
+    // A position-only line from the start's tool position to 3 m away: the
+    // UR10 reaches about 1.3 m.
+    std::fs::write(
+        &scene,
+        format!(
+            "[robot]\nurdf = {:?}\nbase = \"world\"\ntip = \"ee_link\"\n\
+             [[paths]]\nname = \"too-far\"\nstart = [0.3, -1.2, 1.4, -1.8, -1.5, 0.2]\n\
+             to = {{ position = [3.0, 0.0, 0.5] }}\nstep = 0.01\n",
+            urdf.display().to_string()
+        ),
+    )
+    .unwrap();
+    let (code, out, err) = edmik(&["path", scene.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 1, "{err}");
+    let p = &json(&out)["paths"][0];
+    assert_eq!(p["status"], "partial", "{p}");
+    let (reached, asked) = (
+        p["reached"].as_u64().unwrap(),
+        p["waypoints"].as_u64().unwrap(),
+    );
+    assert!(reached < asked, "{reached} of {asked}");
+    assert_eq!(p["stop"]["waypoint"].as_u64(), Some(reached));
+    assert!(
+        p["stop"]["message"].as_str().unwrap().contains("waypoint"),
+        "{p}"
+    );
+    assert!(
+        p["clearance_bound"].is_null(),
+        "no collision checks in free space"
+    );
+    let (code, out, _) = edmik(&["path", scene.to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(
+        out.contains("too-far: partial") && out.contains("stopped:"),
+        "{out}"
+    );
+    // A bad path is bad input, the file and field named.
+    let bad = dir.join("bad.toml");
+    std::fs::write(
+        &bad,
+        format!(
+            "[robot]\nurdf = {:?}\nbase = \"world\"\ntip = \"ee_link\"\n\
+             [[paths]]\nfrom = {{ position = [0.5, 0, 0.3] }}\nto = {{ position = [0.5, 0.1, 0.3] }}\nstep = 0\n",
+            urdf.display().to_string()
+        ),
+    )
+    .unwrap();
+    let (code, _, err) = edmik(&["path", bad.to_str().unwrap()]);
+    std::fs::remove_dir_all(&dir).ok();
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("bad.toml") && err.contains("paths[0].step"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_scene_without_paths_is_bad_input_for_edmik_path() {
+    let (code, out, err) = edmik(&["path", "scenes/ur10-cube.toml", "--json"]);
+    assert_eq!(code, 2);
+    assert!(out.is_empty(), "{out}");
+    assert!(
+        err.contains("scenes/ur10-cube.toml") && err.contains("no [[paths]]"),
+        "{err}"
+    );
+}

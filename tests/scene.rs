@@ -339,6 +339,7 @@ fn a_good_minimal_scene() {
     assert_eq!(s.name, "mini");
     assert_eq!(s.options, SceneOptions::default());
     assert!(s.obstacles.is_empty() && s.goals.is_empty() && s.random_goals.is_none());
+    assert!(s.paths.is_empty());
     assert_eq!(s.chain.dof(), 6);
 }
 
@@ -1150,4 +1151,266 @@ min_separation = 0.3
     assert_eq!(o.prefer, edmik::Prefer::Nearest);
     assert_eq!(o.clearance_slack, 0.001);
     assert_eq!(o.consistency, Some(vec![0.5]));
+}
+
+// ---------------------------------------------------------------------------
+// Paths
+
+/// The pose of goal `g`, which must be a full pose.
+fn pose_of(g: &Goal) -> Isometry3<f64> {
+    match g {
+        Goal::Pose(p) => *p,
+        other => panic!("not a pose: {other:?}"),
+    }
+}
+
+#[test]
+fn paths_are_read_as_lines_waypoints_and_from_the_start() {
+    let q0 = [0.3, -1.2, 1.4, -1.8, -1.5, 0.2];
+    let text = with_ur10(&format!(
+        r#"
+[options]
+tolerance = {{ position = 1e-4 }}
+
+[[paths]]
+name = "line"
+from = {{ position = [0.5, 0.0, 0.3], rpy = [3.14159, 0, 0] }}
+to = {{ position = [0.5, 0.2, 0.3], rpy = [3.14159, 0, 0] }}
+step = 0.01
+turn = 0.05
+tolerance = {{ position = 1e-3, orientation = 1e-2 }}
+max_joint_step = [0.1, 0.1, 0.1, 0.2, 0.2, 0.2]
+jump_factor = 0
+refinements = 3
+start_candidates = 2
+start_separation = 0.25
+
+[[paths]]
+waypoints = [
+  {{ position = [0.5, 0.0, 0.3] }},
+  {{ position = [0.5, 0.1, 0.3] }},
+  {{ position = [0.4, 0.1, 0.3] }},
+]
+
+[[paths]]
+name = "up"
+start = {q0:?}
+to = {{ position = [0.6, 0.1, 0.5], quaternion = [0, 1, 0, 0] }}
+max_joint_step = 0.05
+"#
+    ));
+    let s = Scene::from_toml_str(&text, "paths.toml", &scenes_dir()).unwrap();
+    assert_eq!(s.paths.len(), 3);
+    // A line: 20 cm at 1 cm, both ends included, the orientation held.
+    let line = &s.paths[0];
+    assert_eq!(line.name, "line");
+    assert_eq!(line.waypoints.len(), 21);
+    let first = pose_of(&line.waypoints[0]);
+    let last = pose_of(&line.waypoints[20]);
+    assert!((first.translation.vector - Vector3::new(0.5, 0.0, 0.3)).norm() < 1e-12);
+    assert!((last.translation.vector - Vector3::new(0.5, 0.2, 0.3)).norm() < 1e-12);
+    let gap = (pose_of(&line.waypoints[1]).translation.vector - first.translation.vector).norm();
+    assert!((gap - 0.01).abs() < 1e-12, "{gap}");
+    assert!(first.rotation.angle_to(&last.rotation) < 1e-12);
+    assert_eq!(line.start, None);
+    let t = line.tolerance.expect("its own tolerance");
+    assert_eq!(t.position, edmik::PositionTolerance::Ball(1e-3));
+    assert_eq!(t.orientation, edmik::OrientationTolerance::Angle(1e-2));
+    assert_eq!(
+        line.settings,
+        edmik::PathSettings {
+            max_joint_step: vec![0.1, 0.1, 0.1, 0.2, 0.2, 0.2],
+            jump_factor: 0.0,
+            refinements: 3,
+            start_candidates: 2,
+            start_separation: 0.25,
+        }
+    );
+    // The path's tolerance over the scene's.
+    let o = line.options(&s.options.options(edmik::Options::default()));
+    assert_eq!(o.tolerance, t);
+    // Explicit waypoints, position-only, as written; defaults elsewhere.
+    let explicit = &s.paths[1];
+    assert_eq!(explicit.name, "path-1");
+    assert_eq!(
+        explicit.waypoints,
+        vec![
+            Goal::Position(Point3::new(0.5, 0.0, 0.3)),
+            Goal::Position(Point3::new(0.5, 0.1, 0.3)),
+            Goal::Position(Point3::new(0.4, 0.1, 0.3)),
+        ]
+    );
+    assert_eq!(explicit.settings, edmik::PathSettings::default());
+    assert_eq!(explicit.tolerance, None);
+    let o = explicit.options(&s.options.options(edmik::Options::default()));
+    assert_eq!(o.tolerance.position, edmik::PositionTolerance::Ball(1e-4));
+    // `from` left out: the line starts at the tool pose of `start`, 1 mm
+    // and 0.01 rad a step by default.
+    let up = &s.paths[2];
+    assert_eq!(up.start.as_deref(), Some(&q0[..]));
+    assert_eq!(up.settings.max_joint_step, vec![0.05]);
+    let tip = s.chain.fk(&q0);
+    let a = pose_of(&up.waypoints[0]);
+    assert!((a.translation.vector - tip.translation.vector).norm() < 1e-12);
+    assert!(a.rotation.angle_to(&tip.rotation) < 1e-12);
+    let b = pose_of(up.waypoints.last().unwrap());
+    assert!((b.translation.vector - Vector3::new(0.6, 0.1, 0.5)).norm() < 1e-12);
+    let half_turn_about_y =
+        UnitQuaternion::from_axis_angle(&Vector3::y_axis(), std::f64::consts::PI);
+    assert!(b.rotation.angle_to(&half_turn_about_y) < 1e-12);
+    let length = (b.translation.vector - a.translation.vector).norm();
+    let turn = a.rotation.angle_to(&b.rotation);
+    let pieces = ((length / 0.001).max(turn / 0.01) - 1e-9).ceil() as usize;
+    assert_eq!(up.waypoints.len(), pieces + 1, "{length} m, {turn} rad");
+    // The same in JSON.
+    let json = r#"{"robot": {"urdf": "robots/ur10.urdf", "base": "world", "tip": "ee_link"},
+      "paths": [{"to": {"position": [0.5, 0.0, 0.3]}, "from": {"position": [0.5, 0.0, 0.2]},
+                 "step": 0.02}]}"#;
+    let j = Scene::from_json_str(json, "paths.json", &scenes_dir()).unwrap();
+    assert_eq!(j.paths[0].waypoints.len(), 6);
+    assert!(matches!(j.paths[0].waypoints[3], Goal::Position(_)));
+}
+
+#[test]
+fn the_bundled_path_scene_holds_a_20_cm_line() {
+    let s = Scene::load(scenes_dir().join("ur10-path.toml")).unwrap();
+    assert_eq!(s.paths.len(), 1);
+    let p = &s.paths[0];
+    assert_eq!(p.name, "down-20cm");
+    assert_eq!(p.waypoints.len(), 201);
+    let (a, b) = (pose_of(&p.waypoints[0]), pose_of(&p.waypoints[200]));
+    assert!(((a.translation.vector - b.translation.vector).norm() - 0.2).abs() < 1e-12);
+    assert_eq!(p.start.as_ref().map(Vec::len), Some(s.chain.dof()));
+    assert!(!s.obstacles.is_empty() && s.options.margin > 0.0);
+}
+
+#[test]
+fn path_errors_name_the_path_and_the_field() {
+    let good = "[[paths]]\nwaypoints = [{ position = [0.5, 0, 0.3] }]\n";
+    let line = "from = { position = [0.5, 0, 0.3] }\nto = { position = [0.5, 0.1, 0.3] }\n";
+    // A step of 0, or negative, on the second path.
+    assert_eq!(
+        err(&with_ur10(&format!("{good}[[paths]]\n{line}step = 0\n"))),
+        "paths[1].step: must be positive and at most 1000000 m, got 0"
+    );
+    assert_has(
+        &err(&with_ur10(&format!(
+            "{good}[[paths]]\n{line}step = -0.001\n"
+        ))),
+        &["paths[1].step", "positive", "-0.001"],
+    );
+    assert_has(
+        &err(&with_ur10(&format!("[[paths]]\n{line}turn = 0\n"))),
+        &["paths[0].turn", "positive"],
+    );
+    // A waypoint without its position, in TOML and in JSON.
+    assert_has(
+        &err(&with_ur10(
+            "[[paths]]\nwaypoints = [{ position = [0.5, 0, 0.3] }, { rpy = [0, 0, 0] }]\n",
+        )),
+        &["paths[0].waypoints[1]", "missing field `position`"],
+    );
+    assert_has(
+        &err_as(
+            r#"{"robot": {"builtin": "planar-3"}, "paths": [{"waypoints": [{"heading": 1}]}]}"#,
+            SceneFormat::Json,
+        ),
+        &["paths[0].waypoints[0]", "missing field `position`"],
+    );
+    // A start that is not one angle per joint.
+    assert_eq!(
+        err(&with_ur10(&format!(
+            "[[paths]]\nstart = [0, 0, 0, 0, 0]\n{line}"
+        ))),
+        "paths[0].start: 5 values given, the robot has 6 joints"
+    );
+    // Unknown fields, in the path and in a pose.
+    assert_has(
+        &err(&with_ur10(&format!("[[paths]]\n{line}speed = 1\n"))),
+        &["paths[0].speed", "unknown field"],
+    );
+    assert_has(
+        &err(&with_ur10(
+            "[[paths]]\nwaypoints = [{ position = [0.5, 0, 0.3], prefer = \"fast\" }]\n",
+        )),
+        &["paths[0].waypoints[0].prefer", "unknown field"],
+    );
+    // Missing and conflicting parts.
+    let cases: &[(&str, &[&str])] = &[
+        (
+            "[[paths]]\nname = \"x\"\n",
+            &["paths[0]", "`to`", "`waypoints`"],
+        ),
+        (
+            "[[paths]]\nto = { position = [0.5, 0, 0.3] }\n",
+            &["paths[0].from", "missing", "start"],
+        ),
+        (
+            "[[paths]]\nfrom = { position = [0.5, 0, 0.3] }\nwaypoints = [{ position = [0.5, 0, 0.3] }]\n",
+            &["paths[0].from", "only for a line"],
+        ),
+        (
+            "[[paths]]\nto = { position = [0.5, 0, 0.3] }\nwaypoints = [{ position = [0.5, 0, 0.3] }]\n",
+            &["paths[0]", "both"],
+        ),
+        (
+            "[[paths]]\nwaypoints = []\n",
+            &["paths[0].waypoints", "empty"],
+        ),
+        (
+            "[[paths]]\nwaypoints = [{ position = [0.5, 0, 0.3] }, { position = [0.5, 0, 0.3], rpy = [0, 0, 0] }]\n",
+            &["paths[0].waypoints[1]", "one kind"],
+        ),
+        (
+            "[[paths]]\nfrom = { position = [0.5, 0, 0.3] }\nto = { position = [0.5, 0.1, 0.3], rpy = [0, 0, 0] }\n",
+            &["paths[0].from", "same orientation"],
+        ),
+        (
+            "[[paths]]\nfrom = { position = [0.5, 0, 0.3], direction = [0, 0, 1] }\nto = { position = [0.5, 0.1, 0.3], direction = [0, 0, 1] }\n",
+            &["paths[0].to", "waypoints"],
+        ),
+        (
+            "[[paths]]\nwaypoints = [{ position = [0.5, 0, 0.3], heading = 1 }]\n",
+            &["paths[0].waypoints[0].heading", "not for"],
+        ),
+        (
+            "[[paths]]\nfrom = { position = [0, 0, 0] }\nto = { position = [100, 0, 0] }\nstep = 0.00001\n",
+            &["paths[0]", "more than a million"],
+        ),
+        (
+            "[[paths]]\nmax_joint_step = [0.1, 0.1]\nwaypoints = [{ position = [0.5, 0, 0.3] }]\n",
+            &["paths[0].max_joint_step", "2 values", "6"],
+        ),
+        (
+            "[[paths]]\nmax_joint_step = [0.1, 0.1, 0.1, 0, 0.1, 0.1]\nwaypoints = [{ position = [0.5, 0, 0.3] }]\n",
+            &["paths[0].max_joint_step[3]", "positive"],
+        ),
+        (
+            "[[paths]]\njump_factor = -1\nwaypoints = [{ position = [0.5, 0, 0.3] }]\n",
+            &["paths[0].jump_factor", "≥ 0"],
+        ),
+        (
+            "[[paths]]\nrefinements = 31\nwaypoints = [{ position = [0.5, 0, 0.3] }]\n",
+            &["paths[0].refinements", "30"],
+        ),
+        (
+            "[[paths]]\nstart_candidates = 0\nwaypoints = [{ position = [0.5, 0, 0.3] }]\n",
+            &["paths[0].start_candidates", "at least 1"],
+        ),
+        (
+            "[[paths]]\ntolerance = { position = 0 }\nwaypoints = [{ position = [0.5, 0, 0.3] }]\n",
+            &["paths[0].tolerance.position", "positive"],
+        ),
+        (
+            "[[paths]]\nstart = [0, 0, nan, 0, 0, 0]\nwaypoints = [{ position = [0.5, 0, 0.3] }]\n",
+            &["paths[0].start[2]", "finite"],
+        ),
+        (
+            "[[paths]]\nname = \"a\"\nwaypoints = [{ position = [0.5, 0, 0.3] }]\n[[paths]]\nname = \"a\"\nwaypoints = [{ position = [0.5, 0, 0.3] }]\n",
+            &["paths[1].name", "paths[0]"],
+        ),
+    ];
+    for (text, parts) in cases {
+        assert_has(&err(&with_ur10(text)), parts);
+    }
 }

@@ -1,5 +1,5 @@
-//! Scene files: a robot, the obstacles around it, the goals for its tip and
-//! the solver's options, in TOML (`.toml`) or JSON (`.json`, the same
+//! Scene files: a robot, the obstacles around it, the goals for its tip,
+//! Cartesian paths for it and the solver's options, in TOML (`.toml`) or JSON (`.json`, the same
 //! schema), and the `spheres-v1` reference format of several scenes.
 //!
 //! The schema is written once, in `docs/scene-format.md`, with the commented
@@ -33,7 +33,7 @@ use crate::error::Result;
 use crate::goal::Goal;
 use crate::obstacle::Obstacle;
 use crate::robot::Chain;
-use crate::solver::{Config, Options, Prefer, Solver, Tolerance};
+use crate::solver::{Config, Options, PathSettings, Prefer, Solver, Tolerance};
 
 use schema::{Ctx, RawScene, read, scene_error};
 
@@ -124,6 +124,52 @@ impl GoalQuery {
         }
         if self.consistency.is_some() {
             o.consistency.clone_from(&self.consistency);
+        }
+        o
+    }
+}
+
+/// A Cartesian path of a scene (a `[[paths]]` entry), for
+/// [`Solver::path`]: `edmik path` follows it among the scene's obstacles,
+/// with the scene's options and its own tolerance.
+///
+/// ```
+/// let scene = edmik::Scene::load("scenes/ur10-path.toml")?;
+/// let path = &scene.paths[0];
+/// assert_eq!(path.waypoints.len(), 201); // 20 cm at 1 mm
+/// let mut solver = edmik::Solver::from_scene(&scene)?;
+/// solver.set_options(path.options(solver.options()))?;
+/// let answer = solver.path(&path.waypoints, path.start.as_deref(), &path.settings)?;
+/// assert!(answer.complete());
+/// # Ok::<(), edmik::Error>(())
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScenePath {
+    /// Its `name`; default `path-I`, I its index in the file.
+    pub name: String,
+    /// The waypoints, in the base link's frame, all of one kind: the
+    /// entry's `waypoints`, or its line ([`Goal::line`] from `from`, or from
+    /// the tool pose at `start`, to `to`, `step` metres and `turn` radians
+    /// apart at most).
+    pub waypoints: Vec<Goal>,
+    /// The robot's configuration the path starts from (`start`, one angle
+    /// per joint); without one the solver picks the best of several
+    /// solutions of the first waypoint.
+    pub start: Option<Vec<f64>>,
+    /// Its own tolerance, for every waypoint, in place of the scene's
+    /// `[options] tolerance`.
+    pub tolerance: Option<Tolerance>,
+    /// How the path is followed (`max_joint_step`, `jump_factor`,
+    /// `refinements`, `start_candidates`, `start_separation`).
+    pub settings: PathSettings,
+}
+
+impl ScenePath {
+    /// `options` with the path's tolerance, where it has one.
+    pub fn options(&self, options: &Options) -> Options {
+        let mut o = options.clone();
+        if let Some(t) = self.tolerance {
+            o.tolerance = t;
         }
         o
     }
@@ -229,6 +275,10 @@ pub struct Scene {
     pub random_goals: Option<RandomGoals>,
     /// Solver options.
     pub options: SceneOptions,
+    /// Cartesian paths (`[[paths]]`), in file order; empty for a scene
+    /// without them and for reference scenes. `edmik solve` and `edmik
+    /// batch` do not run them; `edmik path` does.
+    pub paths: Vec<ScenePath>,
 }
 
 /// The two syntaxes of a scene file.

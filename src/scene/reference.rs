@@ -111,6 +111,7 @@ pub fn load_reference(path: &Path, robots_dir: Option<&Path>) -> Result<Vec<Scen
                 seed: entry.scene_seed.unwrap_or(0),
             }),
             options: SceneOptions::default(),
+            paths: Vec::new(),
         });
     }
     Ok(scenes)

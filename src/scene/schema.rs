@@ -6,12 +6,12 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Isometry3, Point3, Quaternion, Translation3, Unit, UnitQuaternion, Vector3};
 use serde::Deserialize;
 
-use super::{GoalQuery, RandomGoals, Scene, SceneOptions};
+use super::{GoalQuery, RandomGoals, Scene, SceneOptions, ScenePath};
 use crate::error::{Error, MAX_BUDGET_MS, MAX_LENGTH, Result};
-use crate::goal::Goal;
+use crate::goal::{Goal, GoalKind};
 use crate::obstacle::Obstacle;
 use crate::robot::{Chain, ChainKind, Collider, Shape};
-use crate::solver::{OrientationTolerance, PositionTolerance, Prefer, Tolerance};
+use crate::solver::{OrientationTolerance, PathSettings, PositionTolerance, Prefer, Tolerance};
 
 pub(super) fn scene_error(path: &str, message: String) -> Error {
     Error::Scene {
@@ -238,6 +238,8 @@ pub(super) struct RawScene {
     random_goals: Option<RawRandomGoals>,
     #[serde(default)]
     options: RawOptions,
+    #[serde(default)]
+    paths: Vec<RawPath>,
 }
 
 #[derive(Deserialize)]
@@ -328,6 +330,42 @@ struct RawGoal {
     min_separation: Option<f64>,
 }
 
+/// A tip pose as a `[[goals]]` entry writes one, without its query: a
+/// path's `from`, `to` and `waypoints`.
+#[derive(Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPose {
+    #[serde(deserialize_with = "exact")]
+    position: [f64; 3],
+    #[serde(default, deserialize_with = "exact_opt")]
+    quaternion: Option<[f64; 4]>,
+    #[serde(default, deserialize_with = "exact_opt")]
+    rpy: Option<[f64; 3]>,
+    heading: Option<f64>,
+    #[serde(default, deserialize_with = "exact_opt")]
+    direction: Option<[f64; 3]>,
+}
+
+/// A `[[paths]]` entry: a line (`from` or `start`, `to`, `step`, `turn`)
+/// or explicit `waypoints`, and how to follow it.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPath {
+    name: Option<String>,
+    from: Option<RawPose>,
+    to: Option<RawPose>,
+    step: Option<f64>,
+    turn: Option<f64>,
+    waypoints: Option<Vec<RawPose>>,
+    start: Option<Vec<f64>>,
+    tolerance: Option<RawTolerance>,
+    max_joint_step: Option<OneOrMany>,
+    jump_factor: Option<f64>,
+    refinements: Option<i64>,
+    start_candidates: Option<i64>,
+    start_separation: Option<f64>,
+}
+
 /// A value for every joint, or one for all of them.
 #[derive(Deserialize)]
 #[serde(untagged)]
@@ -412,6 +450,23 @@ impl RawScene {
             }
         };
         let options = self.options.check(ctx)?;
+        let paths = self
+            .paths
+            .iter()
+            .enumerate()
+            .map(|(i, p)| p.check(ctx, i, &chain))
+            .collect::<Result<Vec<_>>>()?;
+        for (i, p) in paths.iter().enumerate() {
+            if let Some(j) = paths[..i].iter().position(|o| o.name == p.name) {
+                return Err(ctx.field(
+                    format!("paths[{i}].name"),
+                    format!(
+                        "{:?} is also the name of paths[{j}]: a path's name selects it, give each its own",
+                        p.name
+                    ),
+                ));
+            }
+        }
         let name = self.name.unwrap_or_else(|| {
             Path::new(ctx.0)
                 .file_stem()
@@ -427,6 +482,7 @@ impl RawScene {
             queries,
             random_goals,
             options,
+            paths,
         })
     }
 }
@@ -603,6 +659,19 @@ impl RawObstacle {
 
 impl RawGoal {
     fn check(&self, ctx: &Ctx, at: &str, kind: ChainKind) -> Result<Goal> {
+        RawPose {
+            position: self.position,
+            quaternion: self.quaternion,
+            rpy: self.rpy,
+            heading: self.heading,
+            direction: self.direction,
+        }
+        .check(ctx, at, kind)
+    }
+}
+
+impl RawPose {
+    fn check(&self, ctx: &Ctx, at: &str, kind: ChainKind) -> Result<Goal> {
         let position = Point3::from(ctx.vec3(format!("{at}.position"), self.position)?);
         let given: Vec<&str> = [
             ("quaternion", self.quaternion.is_some()),
@@ -726,6 +795,244 @@ impl RawGoal {
             solutions,
             min_separation,
         })
+    }
+}
+
+/// What a goal of `kind` is, in words.
+fn kind_name(kind: GoalKind) -> &'static str {
+    match kind {
+        GoalKind::Pose => "a full pose",
+        GoalKind::Position => "a position",
+        GoalKind::Aim => "a position and direction",
+    }
+}
+
+impl RawPath {
+    /// The path of entry `i` for `chain`: its waypoints (a line expanded by
+    /// [`Goal::line`]), start, tolerance and settings.
+    fn check(&self, ctx: &Ctx, i: usize, chain: &Chain) -> Result<ScenePath> {
+        let at = format!("paths[{i}]");
+        let at = at.as_str();
+        let dof = chain.dof();
+        let name = match &self.name {
+            Some(n) if n.is_empty() => {
+                return Err(ctx.field(format!("{at}.name"), "must not be empty"));
+            }
+            Some(n) => n.clone(),
+            None => format!("path-{i}"),
+        };
+        let start = match &self.start {
+            Some(q) if q.len() != dof => {
+                return Err(ctx.field(
+                    format!("{at}.start"),
+                    format!("{} values given, the robot has {dof} joints", q.len()),
+                ));
+            }
+            Some(q) => Some(
+                q.iter()
+                    .enumerate()
+                    .map(|(k, &x)| ctx.finite(format!("{at}.start[{k}]"), x))
+                    .collect::<Result<Vec<_>>>()?,
+            ),
+            None => None,
+        };
+        let waypoints = match (&self.waypoints, &self.to) {
+            (Some(_), Some(_)) => {
+                return Err(ctx.field(
+                    at,
+                    "both `waypoints` and `to` given: give explicit waypoints or a line",
+                ));
+            }
+            (None, None) => {
+                return Err(ctx.field(
+                    at,
+                    "no path: give `to` (a straight line from `from`, or from the tool pose \
+                     at `start`) or `waypoints`",
+                ));
+            }
+            (Some(ws), None) => self.explicit(ctx, at, ws, chain.kind)?,
+            (None, Some(to)) => self.line(ctx, at, to, start.as_deref(), chain)?,
+        };
+        let d = PathSettings::default();
+        let max_joint_step = match &self.max_joint_step {
+            None => d.max_joint_step,
+            Some(OneOrMany::One(x)) => vec![ctx.positive(format!("{at}.max_joint_step"), *x)?],
+            Some(OneOrMany::Many(v)) => {
+                if v.len() != 1 && v.len() != dof {
+                    return Err(ctx.field(
+                        format!("{at}.max_joint_step"),
+                        format!(
+                            "{} values given: give one, or one per joint (the robot has {dof})",
+                            v.len()
+                        ),
+                    ));
+                }
+                v.iter()
+                    .enumerate()
+                    .map(|(k, &x)| ctx.positive(format!("{at}.max_joint_step[{k}]"), x))
+                    .collect::<Result<Vec<_>>>()?
+            }
+        };
+        let non_negative = |field: &str, x: Option<f64>, default: f64| match x {
+            Some(x) if !(x.is_finite() && x >= 0.0) => Err(ctx.field(
+                format!("{at}.{field}"),
+                format!("must be a finite number ≥ 0, got {x}"),
+            )),
+            Some(x) => Ok(x),
+            None => Ok(default),
+        };
+        let jump_factor = non_negative("jump_factor", self.jump_factor, d.jump_factor)?;
+        let start_separation = non_negative(
+            "start_separation",
+            self.start_separation,
+            d.start_separation,
+        )?;
+        let refinements = match self.refinements {
+            Some(r) if !(0..=30).contains(&r) => {
+                return Err(ctx.field(
+                    format!("{at}.refinements"),
+                    format!("must be between 0 and 30, got {r}"),
+                ));
+            }
+            Some(r) => r as u32,
+            None => d.refinements,
+        };
+        let start_candidates = match self.start_candidates {
+            Some(k) if k < 1 => {
+                return Err(ctx.field(
+                    format!("{at}.start_candidates"),
+                    format!("must be at least 1, got {k}"),
+                ));
+            }
+            Some(k) => k as usize,
+            None => d.start_candidates,
+        };
+        let settings = PathSettings {
+            max_joint_step,
+            jump_factor,
+            refinements,
+            start_candidates,
+            start_separation,
+        };
+        // Checked above field by field; the library's own check as well.
+        settings.validate(dof).map_err(|e| match e {
+            Error::Invalid(m) => ctx.field(at, m),
+            other => other,
+        })?;
+        Ok(ScenePath {
+            name,
+            waypoints,
+            start,
+            tolerance: match &self.tolerance {
+                Some(t) => Some(t.check(ctx, &format!("{at}.tolerance"))?),
+                None => None,
+            },
+            settings,
+        })
+    }
+
+    /// Explicit waypoints, all of one kind.
+    fn explicit(&self, ctx: &Ctx, at: &str, ws: &[RawPose], kind: ChainKind) -> Result<Vec<Goal>> {
+        let line_only = [
+            ("from", self.from.is_some()),
+            ("step", self.step.is_some()),
+            ("turn", self.turn.is_some()),
+        ];
+        if let Some((f, _)) = line_only.iter().find(|(_, set)| *set) {
+            return Err(ctx.field(
+                format!("{at}.{f}"),
+                "only for a line (with `to`), not with `waypoints`",
+            ));
+        }
+        if ws.is_empty() {
+            return Err(ctx.field(
+                format!("{at}.waypoints"),
+                "empty: give at least one waypoint",
+            ));
+        }
+        let goals = ws
+            .iter()
+            .enumerate()
+            .map(|(k, w)| w.check(ctx, &format!("{at}.waypoints[{k}]"), kind))
+            .collect::<Result<Vec<_>>>()?;
+        let first = GoalKind::of(&goals[0]);
+        if let Some(k) = goals.iter().position(|g| GoalKind::of(g) != first) {
+            return Err(ctx.field(
+                format!("{at}.waypoints[{k}]"),
+                format!(
+                    "{} goal, waypoint 0 {}: a path's waypoints are of one kind (give each the same orientation field)",
+                    kind_name(GoalKind::of(&goals[k])),
+                    kind_name(first)
+                ),
+            ));
+        }
+        Ok(goals)
+    }
+
+    /// The waypoints of the straight line to `to`, from `from` or the tool
+    /// pose at `start`.
+    fn line(
+        &self,
+        ctx: &Ctx,
+        at: &str,
+        to: &RawPose,
+        start: Option<&[f64]>,
+        chain: &Chain,
+    ) -> Result<Vec<Goal>> {
+        let step = match self.step {
+            Some(s) => ctx.length(format!("{at}.step"), s)?,
+            None => 0.001,
+        };
+        let turn = match self.turn {
+            Some(t) => ctx.positive(format!("{at}.turn"), t)?,
+            None => 0.01,
+        };
+        let to = to.check(ctx, &format!("{at}.to"), chain.kind)?;
+        let kind = GoalKind::of(&to);
+        let from = match (&self.from, start) {
+            (Some(f), _) => f.check(ctx, &format!("{at}.from"), chain.kind)?,
+            (None, Some(q)) => Goal::reached(chain, q, kind),
+            (None, None) => {
+                return Err(ctx.field(
+                    format!("{at}.from"),
+                    "missing: a line starts at `from`, or at the tool pose of `start`",
+                ));
+            }
+        };
+        if GoalKind::of(&from) != kind {
+            return Err(ctx.field(
+                format!("{at}.from"),
+                format!(
+                    "{}, `to` {}: give both ends the same orientation field",
+                    kind_name(GoalKind::of(&from)),
+                    kind_name(kind)
+                ),
+            ));
+        }
+        let line = |a: &Isometry3<f64>, b: &Isometry3<f64>| {
+            Goal::line(a, b, step, turn).map_err(|e| match e {
+                Error::Invalid(m) => ctx.field(at, m),
+                other => other,
+            })
+        };
+        match (from, to) {
+            (Goal::Pose(a), Goal::Pose(b)) => line(&a, &b),
+            (Goal::Position(a), Goal::Position(b)) => {
+                let (a, b) = (
+                    Isometry3::translation(a.x, a.y, a.z),
+                    Isometry3::translation(b.x, b.y, b.z),
+                );
+                Ok(line(&a, &b)?
+                    .iter()
+                    .map(|g| Goal::Position(g.point()))
+                    .collect())
+            }
+            _ => Err(ctx.field(
+                format!("{at}.to"),
+                "a line takes full poses (`quaternion`, `rpy` or `heading`) or positions: \
+                 give a path of directions as `waypoints`",
+            )),
+        }
     }
 }
 

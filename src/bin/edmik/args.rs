@@ -28,6 +28,10 @@ pub(crate) enum Command {
     Solve(SolveArgs),
     /// Run the random goals of scene files and print success and timing per scene.
     Batch(BatchArgs),
+    /// Follow a scene's Cartesian paths (`[[paths]]`): whether each is
+    /// complete, how far it got and why it stopped, its clearance and joint
+    /// steps.
+    Path(PathArgs),
     /// Scene files: `edmik scenes generate` writes random sphere scenes.
     #[command(subcommand)]
     Scenes(ScenesCommand),
@@ -336,6 +340,36 @@ pub(crate) struct BatchArgs {
     /// Skip the per-step comparison (EDM only, EDM + polish, default).
     #[arg(long)]
     pub(crate) no_ablation: bool,
+    #[command(flatten)]
+    pub(crate) query: QueryArgs,
+    #[command(flatten)]
+    pub(crate) pipeline: PipelineArgs,
+    /// Print JSON.
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
+#[derive(clap::Args)]
+pub(crate) struct PathArgs {
+    /// Scene file (TOML or JSON) with `[[paths]]`.
+    pub(crate) scene: PathBuf,
+    /// Only this path: its name, or its index from 0 in file order.
+    #[arg(long, value_name = "NAME_OR_INDEX")]
+    pub(crate) path: Option<String>,
+    /// Seed of the attempts that find start candidates (overrides the
+    /// scene's `seed`).
+    #[arg(long)]
+    pub(crate) seed: Option<u64>,
+    /// Largest move of a joint between consecutive points, radians: one
+    /// value, or one per joint comma-separated (overrides each path's
+    /// `max_joint_step`).
+    #[arg(long, value_delimiter = ',', value_parser = positive, value_name = "RAD")]
+    pub(crate) max_joint_step: Option<Vec<f64>>,
+    /// A step whose joint travel per unit of path exceeds this many times
+    /// the mean so far is a jump (overrides each path's `jump_factor`; 0:
+    /// no relative check).
+    #[arg(long, value_parser = non_negative)]
+    pub(crate) jump_factor: Option<f64>,
     #[command(flatten)]
     pub(crate) query: QueryArgs,
     #[command(flatten)]

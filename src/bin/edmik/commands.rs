@@ -1,4 +1,4 @@
-//! The commands: `table`, `solve`, `batch`.
+//! The commands: `table`, `solve`, `batch`, `path`.
 
 use std::path::Path;
 use std::process::ExitCode;
@@ -7,7 +7,7 @@ use edmik::eval::{self, GoalAnswer, Row};
 use edmik::{Chain, Goal, Solution, Solver, Status};
 
 use crate::args::{
-    self, BatchArgs, GenerateArgs, MergeArgs, SolveArgs, StartArg, Suite, TableArgs,
+    self, BatchArgs, GenerateArgs, MergeArgs, PathArgs, SolveArgs, StartArg, Suite, TableArgs,
 };
 use crate::print;
 
@@ -433,6 +433,104 @@ pub(crate) fn batch(a: BatchArgs) -> edmik::Result<ExitCode> {
         ExitCode::from(2)
     } else {
         ExitCode::SUCCESS
+    })
+}
+
+/// `edmik path`: follows a scene's paths (or the one `--path` names) among
+/// its obstacles, with its options, each path's tolerance and settings, and
+/// the command line's over them. Exit status 1 where a path is partial.
+pub(crate) fn path(a: PathArgs) -> edmik::Result<ExitCode> {
+    let scene = edmik::Scene::load(&a.scene)?;
+    let file = scene.path.display().to_string();
+    if scene.paths.is_empty() {
+        return Err(edmik::Error::Scene {
+            path: file,
+            message: "the scene has no [[paths]]: nothing to follow (docs/scene-format.md has the `[[paths]]` table)".into(),
+        });
+    }
+    let chosen: Vec<(usize, &edmik::scene::ScenePath)> = match &a.path {
+        None => scene.paths.iter().enumerate().collect(),
+        Some(want) => {
+            let by_name = scene.paths.iter().position(|p| p.name == *want);
+            let by_index = want
+                .parse::<usize>()
+                .ok()
+                .filter(|&i| i < scene.paths.len());
+            let Some(i) = by_name.or(by_index) else {
+                let names: Vec<&str> = scene.paths.iter().map(|p| p.name.as_str()).collect();
+                return Err(edmik::Error::Invalid(format!(
+                    "--path: no path named {want:?} in {file}, and not an index below {} (paths: {})",
+                    scene.paths.len(),
+                    names.join(", ")
+                )));
+            };
+            vec![(i, &scene.paths[i])]
+        }
+    };
+    let dof = scene.chain.dof();
+    if let Some(steps) = &a.max_joint_step
+        && steps.len() != 1
+        && steps.len() != dof
+    {
+        return Err(edmik::Error::Invalid(format!(
+            "--max-joint-step: {} values given: give one, or one per joint (the robot has {dof})",
+            steps.len()
+        )));
+    }
+    let (config, options) = a.pipeline.pipeline();
+    let overrides = a.query.fill(a.pipeline.overrides())?;
+    let (config, mut options) = eval::scene_pipeline(&scene, (&config, &options), &overrides);
+    if let Some(seed) = a.seed {
+        options.seed = seed;
+    }
+    let mut solver = Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, config)?;
+    solver.set_options(options.clone())?;
+    if !a.json {
+        outln!(
+            "scene {} ({}): {} path(s)",
+            scene.name,
+            scene.chain.name,
+            chosen.len()
+        );
+        for w in solver.warnings() {
+            outln!("  warning: {w}");
+        }
+    }
+    let mut complete = true;
+    let mut answers = Vec::with_capacity(chosen.len());
+    for (i, p) in chosen {
+        // The path's tolerance over the scene's, the command line's over it.
+        solver.set_options(overrides.apply(p.options(&options)))?;
+        let mut settings = p.settings.clone();
+        if let Some(steps) = &a.max_joint_step {
+            settings.max_joint_step.clone_from(steps);
+        }
+        if let Some(f) = a.jump_factor {
+            settings.jump_factor = f;
+        }
+        let answer = solver.path(&p.waypoints, p.start.as_deref(), &settings)?;
+        complete &= answer.complete();
+        if !a.json {
+            print::path(&p.name, &answer);
+        }
+        answers.push(print::NamedPath {
+            name: p.name.clone(),
+            index: i,
+            answer,
+        });
+    }
+    if a.json {
+        print::json(&print::Paths {
+            scene: &scene.name,
+            robot: &scene.chain.name,
+            warnings: solver.warnings(),
+            paths: answers,
+        });
+    }
+    Ok(if complete {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
     })
 }
 

@@ -1,5 +1,5 @@
-//! The `edmik` command line: `table`, `solve`, `batch` (each with `--json`),
-//! and the pictures: `render`, `report`.
+//! The `edmik` command line: `table`, `solve`, `batch`, `path` (each with
+//! `--json`), and the pictures: `render`, `report`.
 
 /// `println!` through [`print::line`]: a closed pipe ends the program
 /// quietly instead of panicking.
@@ -26,6 +26,7 @@ fn main() -> ExitCode {
         Command::Table(a) => commands::table(a),
         Command::Solve(a) => commands::solve(a),
         Command::Batch(a) => commands::batch(a),
+        Command::Path(a) => commands::path(a),
         Command::Merge(a) => commands::merge(a),
         Command::Scenes(args::ScenesCommand::Generate(a)) => commands::generate(a),
         Command::Render(a) => pictures::render(a),

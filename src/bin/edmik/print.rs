@@ -1,7 +1,7 @@
 //! Output: text tables and answers, and JSON from the library's reports.
 
 use edmik::eval::GoalAnswer;
-use edmik::{Solution, Solver};
+use edmik::{PathAnswer, Solution, Solver};
 use serde::Serialize;
 
 /// `edmik solve --json` with a goal from the command line.
@@ -138,6 +138,63 @@ pub(crate) fn solution(solver: &Solver, label: &str, sol: &Solution) {
     if !f.is_empty() {
         outln!("  failed: {}", f.join(", "));
     }
+}
+
+/// `edmik path --json`: `{"scene","robot","warnings","paths":[…]}`.
+#[derive(Serialize)]
+pub(crate) struct Paths<'a> {
+    pub(crate) scene: &'a str,
+    pub(crate) robot: &'a str,
+    pub(crate) warnings: &'a [String],
+    pub(crate) paths: Vec<NamedPath>,
+}
+
+/// One path's answer with its name and index in the scene: `name`,
+/// `index`, then the [`PathAnswer`]'s fields.
+#[derive(Serialize)]
+pub(crate) struct NamedPath {
+    pub(crate) name: String,
+    pub(crate) index: usize,
+    #[serde(flatten)]
+    pub(crate) answer: PathAnswer,
+}
+
+/// Prints one path's answer as text: complete or partial, how far, why it
+/// stopped, clearance, joint steps, points and time.
+pub(crate) fn path(name: &str, p: &PathAnswer) {
+    outln!(
+        "  path {name}: {}, {}/{} waypoints ({}%)",
+        if p.complete() { "complete" } else { "partial" },
+        p.reached,
+        p.waypoints,
+        pct(p.fraction)
+    );
+    if let Some(f) = &p.failure {
+        outln!("    stopped: {}", f.message);
+    }
+    match (&p.least_clearance, p.clearance_bound) {
+        (Some(c), bound) => outln!(
+            "    least clearance {:+.4} m at s = {:.3} ({}); clearance bound {} over the whole motion",
+            c.distance,
+            c.s,
+            c.between,
+            bound.map_or("-".into(), |b| format!("{b:+.4} m"))
+        ),
+        (None, _) => outln!("    no collision checks (no obstacles, no self-collision)"),
+    }
+    outln!(
+        "    largest joint step {:.4} rad; {} points ({} added by refinement); {} start(s) tried",
+        p.largest_joint_step,
+        p.points.len(),
+        p.refined,
+        p.starts_tried
+    );
+    outln!(
+        "    {:.1} µs per waypoint ({:.3} ms; setup {:.3} ms)",
+        p.time.as_secs_f64() * 1e6 / p.waypoints.max(1) as f64,
+        p.time.as_secs_f64() * 1e3,
+        p.setup_time.as_secs_f64() * 1e3
+    );
 }
 
 /// A progress bar on standard error for a batch or a table: goals (trials)
