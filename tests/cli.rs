@@ -683,3 +683,54 @@ fn a_scene_without_paths_is_bad_input_for_edmik_path() {
         "{err}"
     );
 }
+
+#[test]
+fn path_lines_benchmark_reports_independent_checks() {
+    let (code, out, err) = edmik(&[
+        "path",
+        "scenes/ur10-path.toml",
+        "--lines",
+        "3",
+        "--length",
+        "0.05",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v = json(&out);
+    assert_eq!(v["robot"], "ur10");
+    assert_eq!(v["obstacles"], 8);
+    assert_eq!(v["cases"], 3);
+    assert_eq!(v["drawn"], 3);
+    assert_eq!(v["completed"], 3, "{v}");
+    assert_eq!(v["jumps_above_threshold"], 0);
+    assert_eq!(v["dense_collisions"], 0);
+    assert_eq!(v["waypoints_off"], 0);
+    assert!(v["least_dense_clearance"].as_f64().unwrap() >= 0.0);
+    // Free space: no obstacles, no clearance.
+    let (code, out, err) = edmik(&[
+        "path",
+        "scenes/ur10-path.toml",
+        "--lines",
+        "2",
+        "--length",
+        "0.05",
+        "--free-space",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v = json(&out);
+    assert_eq!(v["obstacles"], 0);
+    assert!(v["least_dense_clearance"].is_null());
+    assert_eq!(v["completed"], 2);
+    // Text output names the checks.
+    let (code, out, _) = edmik(&[
+        "path",
+        "scenes/ur10-path.toml",
+        "--lines",
+        "1",
+        "--length",
+        "0.02",
+    ]);
+    assert_eq!(code, 0);
+    assert!(out.contains("independent checks"), "{out}");
+}

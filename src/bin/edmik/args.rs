@@ -370,6 +370,22 @@ pub(crate) struct PathArgs {
     /// no relative check).
     #[arg(long, value_parser = non_negative)]
     pub(crate) jump_factor: Option<f64>,
+    /// Run the path benchmark instead of the scene's paths: N straight tool
+    /// moves of the scene's robot among its obstacles, each made from a
+    /// known continuous configuration path and followed from its start,
+    /// then checked by forward kinematics, the joint steps and a dense
+    /// collision check (docs/paths.md). `--seed` draws them (default 0).
+    #[arg(long, value_name = "N", value_parser = at_least_one)]
+    pub(crate) lines: Option<usize>,
+    /// The benchmark's line length, metres.
+    #[arg(long, default_value_t = 0.2, value_parser = positive)]
+    pub(crate) length: f64,
+    /// The benchmark's step between waypoints, metres.
+    #[arg(long, default_value_t = 0.001, value_parser = positive)]
+    pub(crate) step: f64,
+    /// The benchmark without the scene's obstacles (free space).
+    #[arg(long)]
+    pub(crate) free_space: bool,
     #[command(flatten)]
     pub(crate) query: QueryArgs,
     #[command(flatten)]

@@ -442,6 +442,9 @@ pub(crate) fn batch(a: BatchArgs) -> edmik::Result<ExitCode> {
 pub(crate) fn path(a: PathArgs) -> edmik::Result<ExitCode> {
     let scene = edmik::Scene::load(&a.scene)?;
     let file = scene.path.display().to_string();
+    if let Some(n) = a.lines {
+        return lines(&a, &scene, n);
+    }
     if scene.paths.is_empty() {
         return Err(edmik::Error::Scene {
             path: file,
@@ -532,6 +535,32 @@ pub(crate) fn path(a: PathArgs) -> edmik::Result<ExitCode> {
     } else {
         ExitCode::from(1)
     })
+}
+
+/// `edmik path --lines N`: the path benchmark on the scene's robot (and
+/// obstacles, unless `--free-space`).
+fn lines(a: &PathArgs, scene: &edmik::Scene, n: usize) -> edmik::Result<ExitCode> {
+    let (config, options) = a.pipeline.pipeline();
+    let overrides = a.query.fill(a.pipeline.overrides())?;
+    let (config, options) = eval::scene_pipeline(scene, (&config, &options), &overrides);
+    let obstacles: &[edmik::Obstacle] = if a.free_space { &[] } else { &scene.obstacles };
+    let mut solver = Solver::with_obstacles(scene.chain.clone(), obstacles, config)?;
+    solver.set_options(options)?;
+    let mut settings = edmik::PathSettings::default();
+    if let Some(steps) = &a.max_joint_step {
+        settings.max_joint_step.clone_from(steps);
+    }
+    if let Some(f) = a.jump_factor {
+        settings.jump_factor = f;
+    }
+    let seed = a.seed.unwrap_or(0);
+    let report = eval::run_lines(&mut solver, n, a.length, a.step, seed, &settings)?;
+    if a.json {
+        print::json(&report);
+    } else {
+        print::lines(&scene.name, &report);
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 /// `edmik merge`: the summary of shards' records, as one unsharded batch

@@ -159,6 +159,48 @@ pub(crate) struct NamedPath {
     pub(crate) answer: PathAnswer,
 }
 
+/// Prints the path benchmark's report as text.
+pub(crate) fn lines(scene: &str, r: &edmik::eval::LinesReport) {
+    outln!(
+        "{scene} ({}, {} obstacles): {} of {} lines drawn ({} m at {} m)",
+        r.robot,
+        r.obstacles,
+        r.drawn,
+        r.cases,
+        r.length,
+        r.step
+    );
+    let stops: Vec<String> = r.stops.iter().map(|(s, n)| format!("{s} {n}")).collect();
+    outln!(
+        "  completed {} ({}%){}",
+        r.completed,
+        pct(r.completion_rate),
+        if stops.is_empty() {
+            String::new()
+        } else {
+            format!("; stopped: {}", stops.join(", "))
+        }
+    );
+    outln!(
+        "  independent checks: {} steps above the joint threshold, {} waypoints off, {} dense samples in collision, {} below the margin{}",
+        r.jumps_above_threshold,
+        r.waypoints_off,
+        r.dense_collisions,
+        r.dense_below_margin,
+        r.least_dense_clearance
+            .map_or(String::new(), |c| format!(" (least {c:.4} m)"))
+    );
+    let t = &r.us_per_waypoint;
+    outln!(
+        "  µs a waypoint: mean {:.2}, median {:.2}, p95 {:.2}; sweep queries a waypoint {:.4}; refined points a line {:.2}",
+        t.mean_ms,
+        t.median_ms,
+        t.p95_ms,
+        r.sweep_queries_per_waypoint,
+        r.refined_per_line
+    );
+}
+
 /// Prints one path's answer as text: complete or partial, how far, why it
 /// stopped, clearance, joint steps, points and time.
 pub(crate) fn path(name: &str, p: &PathAnswer) {
