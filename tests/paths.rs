@@ -429,3 +429,54 @@ fn path_rejects_bad_input_with_a_clear_error() {
     let err = solver.path(&[goal], None, &bad).unwrap_err().to_string();
     assert!(err.contains("path.jump_factor"), "{err}");
 }
+
+#[test]
+fn free_tool_axis_lets_the_roll_float_along_the_path() {
+    use edmik::{Options, Tolerance};
+    let chain = ur10();
+    let q0 = [0.3, -1.2, 1.4, -1.8, -1.5, 0.2];
+    let from = chain.fk(&q0);
+    // 10 cm along the tool's z axis, turning 2 rad about it on the way.
+    let z = from.rotation * Vector3::z();
+    let mut to = from;
+    to.translation.vector += z * 0.1;
+    to.rotation = UnitQuaternion::from_axis_angle(&edmik::nalgebra::Unit::new_normalize(z), 2.0)
+        * from.rotation;
+    let line = Goal::line(&from, &to, 0.001, 0.01).unwrap();
+    let mut solver = Solver::new(chain, Config::default()).unwrap();
+    let turned = |answer: &PathAnswer| {
+        let (a, b) = (&answer.points[0].q, &answer.points.last().unwrap().q);
+        (b[5] - a[5]).abs()
+    };
+    let full = solver
+        .path(&line, Some(&q0), &PathSettings::default())
+        .unwrap();
+    assert!(full.complete(), "{:?}", full.failure);
+    solver
+        .set_options(Options {
+            tolerance: Tolerance::new(1e-6, 1e-6).free_axis(1e-6),
+            ..Options::default()
+        })
+        .unwrap();
+    let free = solver
+        .path(&line, Some(&q0), &PathSettings::default())
+        .unwrap();
+    assert!(free.complete(), "{:?}", free.failure);
+    // Every point keeps the axis; the roll is left where it was.
+    for p in &free.points {
+        assert!(
+            p.position_error <= 1e-6 && p.orientation_error <= 1e-6,
+            "{p:?}"
+        );
+    }
+    assert!(
+        turned(&full) > 1.9,
+        "the full pose turns the wrist: {}",
+        turned(&full)
+    );
+    assert!(
+        turned(&free) < 0.1,
+        "a free axis does not: {}",
+        turned(&free)
+    );
+}
