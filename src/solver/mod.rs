@@ -13,8 +13,9 @@
 //!
 //! Files: [`config`](self) (options and tuning), `solution` (what a solve
 //! answers), `starts` (first starts, the start pool, random restarts),
-//! `attempt` (one attempt: solve, recover, polish, flips, verify); this file
-//! holds the solver and its restart loop.
+//! `attempt` (one attempt: solve, recover, polish, flips, verify), `path`
+//! (Cartesian paths: [`Solver::path`]); this file holds the solver and its
+//! restart loop.
 
 mod attempt;
 mod config;

@@ -407,7 +407,7 @@ impl Solver {
     /// ```
     /// use edmik::{Chain, Config, Goal, PathSettings, Solver};
     /// use edmik::nalgebra::Vector3;
-    /// let chain = Chain::builtin_by_name("ur10")?;
+    /// let chain = Chain::from_urdf_file("scenes/robots/ur10.urdf", "world", "ee_link")?;
     /// let q0 = [0.3, -1.2, 1.4, -1.8, -1.5, 0.2];
     /// let from = chain.fk(&q0);
     /// let mut to = from;
