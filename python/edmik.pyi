@@ -212,6 +212,13 @@ class Solver:
         ``orientation_error``, ``time_ms``. ``threads=None`` uses rayon's
         global pool: RAYON_NUM_THREADS if set before the first parallel
         call, else one thread per core."""
+    def clearance(self, q: ArrayLike) -> Optional[Tuple[float, str]]:
+        """The smallest clearance at configuration ``q`` (m, negative in
+        collision) and between what; None with nothing to check."""
+    def timed_track(self, poses: ArrayLike, q_prev: ArrayLike) -> np.ndarray:
+        """For benchmarks: ``track`` over an (N, 4, 4) array in Rust, each
+        pose from the answer before, as a Python loop would; each call's
+        milliseconds measured in Rust (the Rust figure for the same goals)."""
     def path(
         self,
         waypoints: ArrayLike,

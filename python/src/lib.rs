@@ -1158,6 +1158,46 @@ impl Solver {
         Ok(check(sols)?.into_iter().map(|s| self.answer(s)).collect())
     }
 
+    /// The smallest clearance at configuration `q` and between what, or
+    /// None with nothing to check (no obstacles, no self-collision).
+    fn clearance(&self, py: Python<'_>, q: &Bound<'_, PyAny>) -> PyResult<Option<(f64, String)>> {
+        let q = vector(q, "q", self.base.chain().dof())?;
+        Ok(self.with(py, |s| {
+            s.clearance(&q).map(|c| (c.distance, s.describe(&c)))
+        }))
+    }
+
+    /// For benchmarks: tracks each pose of an (N, 4, 4) array from the
+    /// answer to the one before (the first from `q_prev`; after an answer
+    /// that is not solved, from the last solved one), as a Python loop over
+    /// `track` would, and returns each call's wall-clock milliseconds
+    /// measured in Rust around the engine's `track`: the Rust figure for the
+    /// same goals.
+    fn timed_track<'py>(
+        &self,
+        py: Python<'py>,
+        poses: &Bound<'py, PyAny>,
+        q_prev: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let goals = waypoints_from_py(poses)?;
+        let mut prev = vector(q_prev, "q_prev", self.base.chain().dof())?;
+        let times = self.with(py, |s| {
+            let mut out = Vec::with_capacity(goals.len());
+            for g in &goals {
+                let t0 = std::time::Instant::now();
+                let sol = s.track(g, &prev);
+                out.push(t0.elapsed().as_secs_f64() * 1e3);
+                match sol {
+                    Ok(sol) if sol.status == engine::Status::Solved => prev = sol.q,
+                    Ok(_) => {}
+                    Err(e) => return Err(e),
+                }
+            }
+            Ok(out)
+        });
+        Ok(PyArray1::from_vec(py, check(times)?))
+    }
+
     /// Follows the tool through `waypoints` ((N, 4, 4) poses, or a
     /// sequence of poses or positions; `edmik.line` makes a straight move)
     /// with no joint jumps, the motion between points checked for

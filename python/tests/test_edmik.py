@@ -423,3 +423,18 @@ def test_path_rejects_bad_input():
         solver.path([np.eye(4)], max_joint_step=-1.0)
     with pytest.raises(ValueError, match="step"):
         edmik.line(np.eye(4), np.eye(4), step=0.0)
+
+
+def test_clearance_and_timed_track():
+    r = robot()
+    ball = edmik.Sphere([0.0, 0.0, 2.0], 0.1)
+    solver = edmik.Solver(r, obstacles=[ball])
+    q = np.array([0.3, -1.2, 1.4, -1.8, -1.5, 0.2])
+    d, pair = solver.clearance(q)
+    assert d > 0 and "obstacle 0" in pair
+    assert edmik.Solver(r).clearance(q) is None
+    with pytest.raises(ValueError, match="q"):
+        solver.clearance([0.0, 1.0])
+    path = np.stack([r.fk(q + 0.001 * k) for k in range(1, 11)])
+    ms = solver.timed_track(path, q)
+    assert ms.shape == (10,) and np.all(ms > 0)
