@@ -26,6 +26,14 @@ fn check<T>(r: engine::Result<T>) -> PyResult<T> {
     r.map_err(value_error)
 }
 
+/// `value` as the Python objects its JSON reads as (dicts, lists, numbers).
+fn json_to_py<'py>(py: Python<'py>, value: &impl serde::Serialize) -> PyResult<Bound<'py, PyAny>> {
+    let text = serde_json::to_string(value).map_err(value_error)?;
+    PyModule::import(py, "json")?
+        .getattr("loads")?
+        .call1((text,))
+}
+
 // ---------------------------------------------------------------------------
 // Reading numbers from Python.
 // ---------------------------------------------------------------------------
@@ -683,10 +691,7 @@ impl Solution {
 
     /// The fields of `edmik solve --json` for this goal.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let text = serde_json::to_string(&self.answer).map_err(value_error)?;
-        PyModule::import(py, "json")?
-            .getattr("loads")?
-            .call1((text,))
+        json_to_py(py, &self.answer)
     }
 
     fn __bool__(&self) -> bool {
@@ -812,10 +817,7 @@ impl Path {
 
     /// The fields of `edmik path --json` for this path.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let text = serde_json::to_string(&self.answer).map_err(value_error)?;
-        PyModule::import(py, "json")?
-            .getattr("loads")?
-            .call1((text,))
+        json_to_py(py, &self.answer)
     }
 
     fn __bool__(&self) -> bool {
