@@ -1,6 +1,7 @@
 //! Properties, over random inputs: recovered angles reproduce the points'
 //! frames; the TOML and the JSON of a scene load to the same scene;
-//! `Chain::flip` keeps the tip pose; polish never leaves the joint limits.
+//! `Chain::flip` keeps the tip pose; polish never leaves the joint limits;
+//! a Cartesian path's answer keeps its invariants on any waypoints.
 
 mod common;
 
@@ -405,4 +406,74 @@ fn the_scene_strategy_makes_every_kind_of_obstacle_and_goal() {
         "{spheres} {boxes} {capsules}"
     );
     assert!(poses > 0 && positions > 0, "{poses} {positions}");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    /// On random waypoints (reachable or not, near each other or far), from
+    /// a random start or none, with random settings: `Solver::path` answers
+    /// without panicking, and its answer holds together — points in order
+    /// along the waypoints, each reached waypoint once and by forward
+    /// kinematics within the tolerance, every point within the limits, no
+    /// joint step above the threshold, `fraction = reached / waypoints`, a
+    /// failure exactly where the path is incomplete, at the first waypoint
+    /// not reached.
+    #[test]
+    fn path_answers_hold_together(
+        chain in 0usize..6,
+        configs in prop::collection::vec(unit(), 1..4),
+        offsets in prop::collection::vec(prop::collection::vec(-0.3f64..0.3, 3), 4),
+        start in prop::option::of(unit()),
+        step in 0.02f64..0.5,
+        refinements in 0u32..4,
+    ) {
+        use edmik::{Config, PathSettings, Solver};
+        let chain = &chains()[chain];
+        let kind = full_kind(chain);
+        // Goals reached by the configurations, some moved off (maybe out of
+        // reach).
+        let waypoints: Vec<Goal> = configs
+            .iter()
+            .zip(&offsets)
+            .map(|(u, d)| match Goal::reached(chain, &config(chain, u, 0.0), kind) {
+                Goal::Pose(mut p) => {
+                    p.translation.vector += edmik::nalgebra::Vector3::new(d[0], d[1], d[2]);
+                    Goal::Pose(p)
+                }
+                g => g,
+            })
+            .collect();
+        let start = start.map(|u| config(chain, &u, 0.0));
+        let mut solver = Solver::new(chain.clone(), Config::default()).unwrap();
+        solver.set_options(edmik::Options { max_attempts: 5, ..common::options() }).unwrap();
+        let settings = PathSettings {
+            max_joint_step: vec![step],
+            refinements,
+            start_candidates: 2,
+            ..PathSettings::default()
+        };
+        let answer = solver.path(&waypoints, start.as_deref(), &settings).unwrap();
+        prop_assert_eq!(answer.waypoints, waypoints.len());
+        prop_assert!((answer.fraction - answer.reached as f64 / waypoints.len() as f64).abs() < 1e-12);
+        prop_assert_eq!(answer.complete(), answer.reached == waypoints.len());
+        if let Some(f) = &answer.failure {
+            prop_assert_eq!(f.waypoint, answer.reached);
+            prop_assert!(!f.message.is_empty());
+        }
+        let reached: Vec<usize> = answer.points.iter().filter_map(|p| p.waypoint).collect();
+        prop_assert_eq!(reached, (0..answer.reached).collect::<Vec<_>>());
+        for pair in answer.points.windows(2) {
+            prop_assert!(pair[0].s < pair[1].s, "s {} then {}", pair[0].s, pair[1].s);
+            let most = pair[0].q.iter().zip(&pair[1].q).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            prop_assert!(most <= step + 1e-12, "a joint moved {} > {}", most, step);
+        }
+        for p in &answer.points {
+            prop_assert!(chain.within_limits(&p.q, 1e-9));
+            if let Some(w) = p.waypoint {
+                let (pe, oe) = waypoints[w].errors(&chain.fk(&p.q));
+                prop_assert!(pe <= 1e-6 && oe <= 1e-6, "waypoint {}: {} {}", w, pe, oe);
+            }
+        }
+    }
 }
