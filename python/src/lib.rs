@@ -13,7 +13,9 @@ use engine::nalgebra::{
     Isometry3, Matrix3, Point3, Quaternion, Rotation3, Translation3, UnitQuaternion, Vector3,
 };
 use engine::{Chain, Config, Goal, Obstacle, Options, Prefer, Tolerance};
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use numpy::{
+    PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
@@ -41,6 +43,13 @@ fn json_to_py<'py>(py: Python<'py>, value: &impl serde::Serialize) -> PyResult<B
 /// A flat vector of floats from a numpy array or a sequence, its shape and
 /// values checked.
 fn floats(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<(Vec<usize>, Vec<f64>)> {
+    // A contiguous float64 array: copied as it is, without registering a
+    // borrow (the common case, and the cheapest).
+    if let Ok(a) = obj.cast::<PyArrayDyn<f64>>()
+        && let Ok(v) = a.to_vec()
+    {
+        return Ok((a.shape().to_vec(), v));
+    }
     if let Ok(a) = obj.extract::<PyReadonlyArrayDyn<'_, f64>>() {
         let shape = a.shape().to_vec();
         let v: Vec<f64> = a.as_array().iter().copied().collect();
