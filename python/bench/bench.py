@@ -6,8 +6,8 @@
    `solve` (first attempt from the solver's default start) and `track` (warm
    start from the answer to the previous goal on a path of nearby goals).
    The Rust figure for `track` is `Solver.timed_track`, the same loop run in
-   Rust and timed around the engine's call; the overhead is the difference
-   of the medians. `engine ms` is the engine's own per-goal time
+   Rust and timed around the engine's call; the overhead is the median, over
+   20 alternating pairs of runs, of the difference of their medians. `engine ms` is the engine's own per-goal time
    (Solution.time_ms, which leaves out argument checks).
 2. `solve_batch` on 1 and 2 threads (a rayon pool of that size).
 3. With `--rtb`, side by side with Robotics Toolbox's `ik_LM` called from
@@ -103,8 +103,22 @@ def bindings(a):
             prev = s.q
     row("track (path, per call)", ms, eng, ok, len(path) - 1)
     row("track, Rust (timed_track)", list(rust), [], ok, len(path) - 1)
-    overhead = (statistics.median(ms) - statistics.median(rust)) * 1e3
-    print(f"  Python overhead over the Rust call (track, medians): {overhead:.2f} µs")
+    # The machine's speed drifts: Rust and Python runs alternate, 20 of
+    # each, and the overhead is the median of their medians' differences.
+    diffs = []
+    for _ in range(20):
+        rust = solver.timed_track(path[1:], first)
+        ms, prev = [], first
+        for p in path[1:]:
+            t0 = time.perf_counter()
+            s = solver.track(p, prev)
+            ms.append((time.perf_counter() - t0) * 1e3)
+            if s:
+                prev = s.q
+        diffs.append((statistics.median(ms) - statistics.median(rust)) * 1e3)
+    q1, q2, q3 = statistics.quantiles(diffs, n=4)
+    print(f"  Python overhead over the Rust call (track, median of 20 alternating runs): "
+          f"{q2:.2f} µs (quartiles {q1:.2f}, {q3:.2f})")
 
     for threads in (1, 2):
         walls = []
@@ -137,7 +151,9 @@ def meets(robot, q, T, limits):
         return False
     A = robot.fk(q)
     r = A[:3, :3].T @ T[:3, :3]
-    angle = math.acos(max(-1.0, min(1.0, (np.trace(r) - 1) / 2)))
+    # atan2 of the rotation's sine and cosine: exact near zero, where acos is not.
+    sine = 0.5 * np.linalg.norm([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
+    angle = math.atan2(sine, (np.trace(r) - 1) / 2)
     return np.linalg.norm(A[:3, 3] - T[:3, 3]) <= 1e-6 and angle <= 1e-6
 
 
