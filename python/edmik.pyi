@@ -11,12 +11,27 @@ solve releases the GIL, and one ``Solver`` may be used from several threads.
 from __future__ import annotations
 
 from os import PathLike
-from typing import Any, Optional, Sequence, Tuple, Union
+from typing import Any, Optional, Sequence, Tuple, Union, final
 
 import numpy as np
 import numpy.typing as npt
 
 __version__: str
+__all__ = [
+    "Robot",
+    "Sphere",
+    "Box",
+    "Capsule",
+    "Status",
+    "Solution",
+    "Solver",
+    "Path",
+    "line",
+    "Scene",
+    "load_scene",
+    "batch",
+    "__version__",
+]
 
 ArrayLike = npt.ArrayLike
 Pose = Union[npt.ArrayLike, Tuple[npt.ArrayLike, npt.ArrayLike]]
@@ -26,6 +41,7 @@ ObstacleLike = Union["Sphere", "Box", "Capsule", dict]
 (``"type"`` is taken for ``"shape"``) whose other keys are the constructor's
 arguments, e.g. ``{"shape": "box", "center": [0.5, 0, 0], "size": [0.2, 0.2, 0.2]}``."""
 
+@final
 class Robot:
     """A serial chain of revolute (and fixed) joints from a base link to a tip."""
 
@@ -53,20 +69,22 @@ class Robot:
     def fk(self, q: ArrayLike) -> np.ndarray:
         """Tip pose at joint angles ``q`` (dof finite numbers): a 4×4 matrix."""
 
+@final
 class Sphere:
     """A ball obstacle (base frame, metres)."""
-    def __init__(self, center: ArrayLike, radius: float) -> None: ...
+    def __new__(cls, center: ArrayLike, radius: float) -> Sphere: ...
     @property
     def center(self) -> np.ndarray: ...
     @property
     def radius(self) -> float: ...
 
+@final
 class Box:
     """A box obstacle: centre, full side lengths, orientation quaternion
     ``[x, y, z, w]`` (default: axis-aligned)."""
-    def __init__(
-        self, center: ArrayLike, size: ArrayLike, quaternion: Optional[ArrayLike] = (0, 0, 0, 1)
-    ) -> None: ...
+    def __new__(
+        cls, center: ArrayLike, size: ArrayLike, quaternion: Optional[ArrayLike] = None
+    ) -> Box: ...
     @property
     def center(self) -> np.ndarray: ...
     @property
@@ -76,9 +94,10 @@ class Box:
     def quaternion(self) -> np.ndarray:
         """Orientation, ``[x, y, z, w]``."""
 
+@final
 class Capsule:
     """A capsule obstacle: the points within ``radius`` of the segment a–b."""
-    def __init__(self, a: ArrayLike, b: ArrayLike, radius: float) -> None: ...
+    def __new__(cls, a: ArrayLike, b: ArrayLike, radius: float) -> Capsule: ...
     @property
     def a(self) -> np.ndarray: ...
     @property
@@ -86,6 +105,7 @@ class Capsule:
     @property
     def radius(self) -> float: ...
 
+@final
 class Status:
     """Outcome of a solve. ``int(status)`` is the code ``solve_batch`` returns."""
 
@@ -106,6 +126,7 @@ class Status:
         """The status as the CLI's JSON writes it: ``"solved"``, ..."""
     def __int__(self) -> int: ...
 
+@final
 class Solution:
     """The answer to one goal."""
 
@@ -148,6 +169,7 @@ class Solution:
     def __bool__(self) -> bool:
         """True only when SOLVED."""
 
+@final
 class Solver:
     """A solver for one robot among fixed obstacles.
 
@@ -156,22 +178,23 @@ class Solver:
     shared by every copy. Thread-safe; every call releases the GIL.
     """
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         robot: Robot,
         obstacles: Optional[Sequence[ObstacleLike]] = None,
         margin: float = 0.0,
         attempts: int = 50,
         time_budget_ms: Optional[float] = None,
         seed: int = 0,
-        tolerance: Union[float, Tuple[float, float], None] = 1e-6,
+        tolerance: Union[float, Tuple[float, float], None] = None,
         prefer: str = "fast",
         self_collision: bool = False,
-    ) -> None:
+    ) -> Solver:
         """``margin``: clearance every link keeps from every obstacle (m).
         ``attempts``: most attempts per goal. ``time_budget_ms``: wall-clock
         budget per goal (None or 0: attempts only, deterministic answers).
-        ``tolerance``: metres and radians, or (position m, orientation rad).
+        ``tolerance``: metres and radians, or (position m, orientation rad);
+        None: 1e-6 m and 1e-6 rad.
         ``prefer``: "fast", "nearest" (least joint travel from the start) or
         "clearance"."""
     def with_options(
@@ -238,6 +261,7 @@ class Solver:
         waypoint completes the most. Raises ValueError on bad input; a path
         that cannot be completed returns how far it got (``stop``)."""
 
+@final
 class Path:
     """The answer to ``Solver.path``; true when complete."""
 
@@ -281,6 +305,7 @@ def line(start: Pose, end: Pose, step: float = 0.001, turn: float = 0.01) -> np.
     """The waypoints of a straight tool move, at most ``step`` metres and
     ``turn`` radians apart, both ends included: (N, 4, 4)."""
 
+@final
 class Scene:
     """A scene file: robot, obstacles, goals and options."""
 
