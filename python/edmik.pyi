@@ -11,7 +11,7 @@ solve releases the GIL, and one ``Solver`` may be used from several threads.
 from __future__ import annotations
 
 from os import PathLike
-from typing import Any, Optional, Sequence, Tuple, Union, final
+from typing import Any, Callable, Optional, Sequence, Tuple, Union, final
 
 import numpy as np
 import numpy.typing as npt
@@ -186,24 +186,44 @@ class Solver:
         attempts: int = 50,
         time_budget_ms: Optional[float] = None,
         seed: int = 0,
-        tolerance: Union[float, Tuple[float, float], None] = None,
+        tolerance: Union[float, Tuple[float, float], dict[str, Any], None] = None,
         prefer: str = "fast",
         self_collision: bool = False,
+        reference: Optional[ArrayLike] = None,
+        consistency: Union[float, ArrayLike, None] = None,
+        joint_weights: Optional[ArrayLike] = None,
+        clearance_slack: Optional[float] = None,
+        validity: Optional[Callable[[np.ndarray], bool]] = None,
     ) -> Solver:
         """``margin``: clearance every link keeps from every obstacle (m).
         ``attempts``: most attempts per goal. ``time_budget_ms``: wall-clock
         budget per goal (None or 0: attempts only, deterministic answers).
-        ``tolerance``: metres and radians, or (position m, orientation rad);
-        None: 1e-6 m and 1e-6 rad.
-        ``prefer``: "fast", "nearest" (least joint travel from the start) or
-        "clearance"."""
+        ``tolerance``: metres and radians, or (position m, orientation rad),
+        or a dict as a scene's ``tolerance``: ``position`` (ball radius) or
+        ``position_box`` ([x, y, z] half-sizes in the goal frame), and
+        ``orientation`` (angle) or ``free_axis`` (the roll about the tool's z
+        axis free, the axis within this angle); None: 1e-6 m and 1e-6 rad.
+        ``prefer``: "fast", "nearest" (least weighted joint travel from
+        ``reference``, else the start) or "clearance". ``consistency``: every
+        joint within ± this (one value or one per joint) of the reference.
+        ``joint_weights``: per joint, for travel and separation.
+        ``clearance_slack``: what polish aims for beyond the margin (m,
+        default 1e-4). ``validity``: the planner's own check, called with the
+        joint angles (a float64 array) of every answer that passes the
+        others; False rejects it and the search goes on; an exception in it
+        rejects the candidate and is raised by the call."""
     def with_options(
         self,
         attempts: Optional[int] = None,
         time_budget_ms: Optional[float] = None,
         seed: Optional[int] = None,
-        tolerance: Union[float, Tuple[float, float], None] = None,
+        tolerance: Union[float, Tuple[float, float], dict[str, Any], None] = None,
         prefer: Optional[str] = None,
+        reference: Optional[ArrayLike] = None,
+        consistency: Union[float, ArrayLike, None] = None,
+        joint_weights: Optional[ArrayLike] = None,
+        clearance_slack: Optional[float] = None,
+        validity: Optional[Callable[[np.ndarray], bool]] = None,
     ) -> Solver:
         """A solver sharing this one's setup, with these options changed
         (None: kept; ``time_budget_ms=0``: no budget)."""

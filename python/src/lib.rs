@@ -5,7 +5,7 @@
 //! input raises `ValueError` with the engine's message; every solve runs
 //! with the GIL released.
 
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use engine::eval::{self, GoalAnswer};
@@ -921,6 +921,9 @@ fn line<'py>(
 struct Solver {
     base: engine::Solver,
     idle: Mutex<Vec<engine::Solver>>,
+    /// The first exception the validity callback raised during a call,
+    /// raised again when the call returns.
+    validity_error: Arc<Mutex<Option<PyErr>>>,
 }
 
 impl Solver {
@@ -928,18 +931,64 @@ impl Solver {
         Solver {
             base,
             idle: Mutex::new(Vec::new()),
+            validity_error: Arc::new(Mutex::new(None)),
         }
     }
 
-    /// Runs `f` on an idle copy of the solver, with the GIL released.
-    fn with<T: Send>(&self, py: Python<'_>, f: impl FnOnce(&mut engine::Solver) -> T + Send) -> T {
-        py.detach(|| {
+    /// This solver with `validity` (a callable taking the joint angles as
+    /// an array and returning true to accept) as its validity check, or
+    /// unchanged with None. An exception in it rejects the candidate, and
+    /// the call that made it raises it.
+    fn checked_by(mut self, validity: Option<&Bound<'_, PyAny>>) -> PyResult<Solver> {
+        let Some(f) = validity else {
+            return Ok(self);
+        };
+        if !f.is_callable() {
+            return Err(value_error("validity: must be callable (q) -> bool"));
+        }
+        let f: Py<PyAny> = f.clone().unbind();
+        let slot = Arc::clone(&self.validity_error);
+        let check: engine::Validity = Arc::new(move |q: &[f64]| {
+            Python::attach(|py| {
+                let answer = f
+                    .bind(py)
+                    .call1((PyArray1::from_slice(py, q),))
+                    .and_then(|r| r.is_truthy());
+                answer.unwrap_or_else(|e| {
+                    slot.lock()
+                        .unwrap_or_else(|p| p.into_inner())
+                        .get_or_insert(e);
+                    false
+                })
+            })
+        });
+        self.base.set_validity(Some(check));
+        Ok(self)
+    }
+
+    /// Runs `f` on an idle copy of the solver, with the GIL released; an
+    /// exception the validity callback raised meanwhile is raised here.
+    fn with<T: Send>(
+        &self,
+        py: Python<'_>,
+        f: impl FnOnce(&mut engine::Solver) -> T + Send,
+    ) -> PyResult<T> {
+        let out = py.detach(|| {
             let taken = self.idle.lock().unwrap_or_else(|e| e.into_inner()).pop();
             let mut s = taken.unwrap_or_else(|| self.base.clone());
             let out = f(&mut s);
             self.idle.lock().unwrap_or_else(|e| e.into_inner()).push(s);
             out
-        })
+        });
+        let raised = self
+            .validity_error
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .take();
+        match raised {
+            Some(e) => Err(e),
+            None => Ok(out),
+        }
     }
 
     fn start(&self, q0: Option<&Bound<'_, PyAny>>, what: &str) -> PyResult<Option<Vec<f64>>> {
@@ -968,16 +1017,55 @@ fn budget(ms: Option<f64>, what: &str) -> PyResult<Option<Duration>> {
 }
 
 fn tolerance_from_py(obj: &Bound<'_, PyAny>) -> PyResult<Tolerance> {
+    use engine::{OrientationTolerance, PositionTolerance};
     if let Ok(t) = obj.extract::<f64>() {
         return Ok(Tolerance::new(t, t));
     }
+    if let Ok(d) = obj.cast::<PyDict>() {
+        // As a scene's `tolerance = {...}`: position | position_box, orientation | free_axis.
+        let mut t = Tolerance::default();
+        for (key, value) in d.iter() {
+            let key: String = key.extract()?;
+            let what = format!("tolerance[{key:?}]");
+            match key.as_str() {
+                "position" => t.position = PositionTolerance::Ball(value.extract()?),
+                "position_box" => {
+                    let b = vector(&value, &what, 3)?;
+                    t.position = PositionTolerance::Box([b[0], b[1], b[2]]);
+                }
+                "orientation" => t.orientation = OrientationTolerance::Angle(value.extract()?),
+                "free_axis" => {
+                    t.orientation = OrientationTolerance::FreeAxis {
+                        within: value.extract()?,
+                    }
+                }
+                _ => {
+                    return Err(value_error(format!(
+                        "{what}: unknown key; expected position, position_box, orientation or free_axis"
+                    )));
+                }
+            }
+        }
+        return Ok(t);
+    }
     let v = vector(obj, "tolerance", 2).map_err(|_| {
-        value_error("tolerance: must be a number (metres and radians) or a pair (position m, orientation rad)")
+        value_error("tolerance: must be a number (metres and radians), a pair (position m, orientation rad) or a dict (position | position_box, orientation | free_axis)")
     })?;
     Ok(Tolerance::new(v[0], v[1]))
 }
 
 /// Options with what the keyword arguments set.
+/// The planner-query options a solver may be given besides attempts,
+/// budget, seed, tolerance and preference.
+#[derive(Default)]
+struct Query<'a, 'py> {
+    reference: Option<&'a Bound<'py, PyAny>>,
+    consistency: Option<&'a Bound<'py, PyAny>>,
+    joint_weights: Option<&'a Bound<'py, PyAny>>,
+    clearance_slack: Option<f64>,
+}
+
+#[allow(clippy::too_many_arguments)]
 fn options_with(
     mut o: Options,
     attempts: Option<usize>,
@@ -985,6 +1073,7 @@ fn options_with(
     seed: Option<u64>,
     tolerance: Option<&Bound<'_, PyAny>>,
     prefer: Option<&str>,
+    query: &Query<'_, '_>,
 ) -> PyResult<Options> {
     if let Some(n) = attempts {
         o.max_attempts = n;
@@ -1001,13 +1090,38 @@ fn options_with(
     if let Some(p) = prefer {
         o.prefer = check(Prefer::from_name(p))?;
     }
+    let many = |obj: &Bound<'_, PyAny>, what: &str| -> PyResult<Vec<f64>> {
+        if let Ok(x) = obj.extract::<f64>() {
+            return Ok(vec![x]);
+        }
+        let (shape, v) = floats(obj, what)?;
+        if shape.len() != 1 {
+            return Err(value_error(format!(
+                "{what}: expected a vector, got an array of shape {shape:?}"
+            )));
+        }
+        finite_all(what, &v)?;
+        Ok(v)
+    };
+    if let Some(r) = query.reference {
+        o.reference = Some(many(r, "reference")?);
+    }
+    if let Some(c) = query.consistency {
+        o.consistency = Some(many(c, "consistency")?);
+    }
+    if let Some(w) = query.joint_weights {
+        o.joint_weights = Some(many(w, "joint_weights")?);
+    }
+    if let Some(slack) = query.clearance_slack {
+        o.clearance_slack = slack;
+    }
     Ok(o)
 }
 
 #[pymethods]
 impl Solver {
     #[new]
-    #[pyo3(signature = (robot, obstacles = None, margin = 0.0, attempts = 50, time_budget_ms = None, seed = 0, tolerance = None, prefer = "fast", self_collision = false))]
+    #[pyo3(signature = (robot, obstacles = None, margin = 0.0, attempts = 50, time_budget_ms = None, seed = 0, tolerance = None, prefer = "fast", self_collision = false, reference = None, consistency = None, joint_weights = None, clearance_slack = None, validity = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -1020,6 +1134,11 @@ impl Solver {
         tolerance: Option<&Bound<'_, PyAny>>,
         prefer: &str,
         self_collision: bool,
+        reference: Option<&Bound<'_, PyAny>>,
+        consistency: Option<&Bound<'_, PyAny>>,
+        joint_weights: Option<&Bound<'_, PyAny>>,
+        clearance_slack: Option<f64>,
+        validity: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Solver> {
         let mut obs = Vec::new();
         if let Some(list) = obstacles {
@@ -1035,6 +1154,12 @@ impl Solver {
             Some(seed),
             Some(tolerance.unwrap_or(&default_tol)),
             Some(prefer),
+            &Query {
+                reference,
+                consistency,
+                joint_weights,
+                clearance_slack,
+            },
         )?;
         let config = Config {
             margin,
@@ -1044,12 +1169,13 @@ impl Solver {
         let chain = robot.chain.clone();
         let mut s = check(engine::Solver::with_obstacles(chain, &obs, config))?;
         check(s.set_options(options))?;
-        Ok(Solver::wrap(s))
+        Solver::wrap(s).checked_by(validity)
     }
 
     /// A solver sharing this one's robot, obstacles and one-time setup, with
     /// the options given changed (`time_budget_ms=0`: no budget).
-    #[pyo3(signature = (attempts = None, time_budget_ms = None, seed = None, tolerance = None, prefer = None))]
+    #[pyo3(signature = (attempts = None, time_budget_ms = None, seed = None, tolerance = None, prefer = None, reference = None, consistency = None, joint_weights = None, clearance_slack = None, validity = None))]
+    #[allow(clippy::too_many_arguments)]
     fn with_options(
         &self,
         attempts: Option<usize>,
@@ -1057,6 +1183,11 @@ impl Solver {
         seed: Option<u64>,
         tolerance: Option<&Bound<'_, PyAny>>,
         prefer: Option<&str>,
+        reference: Option<&Bound<'_, PyAny>>,
+        consistency: Option<&Bound<'_, PyAny>>,
+        joint_weights: Option<&Bound<'_, PyAny>>,
+        clearance_slack: Option<f64>,
+        validity: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Solver> {
         let o = options_with(
             self.base.options().clone(),
@@ -1065,10 +1196,18 @@ impl Solver {
             seed,
             tolerance,
             prefer,
+            &Query {
+                reference,
+                consistency,
+                joint_weights,
+                clearance_slack,
+            },
         )?;
         let mut s = self.base.clone();
         check(s.set_options(o))?;
-        Ok(Solver::wrap(s))
+        let mut out = Solver::wrap(s);
+        out.validity_error = Arc::clone(&self.validity_error);
+        out.checked_by(validity)
     }
 
     /// The robot.
@@ -1132,7 +1271,7 @@ impl Solver {
         let s = self.with(py, |s| match &start {
             Some(q) => s.solve_from(&goal, q),
             None => Ok(s.solve(&goal)),
-        });
+        })?;
         Ok(self.answer(check(s)?))
     }
 
@@ -1145,7 +1284,7 @@ impl Solver {
     ) -> PyResult<Solution> {
         let goal = goal_from_py(pose, "pose")?;
         let prev = vector(q_prev, "q_prev", self.base.chain().dof())?;
-        let s = self.with(py, |s| s.track(&goal, &prev));
+        let s = self.with(py, |s| s.track(&goal, &prev))?;
         Ok(self.answer(check(s)?))
     }
 
@@ -1165,7 +1304,7 @@ impl Solver {
         let sols = self.with(py, |s| {
             let start = start.unwrap_or_else(|| s.start_for(&goal));
             s.solve_many(&goal, &start, k, min_separation)
-        });
+        })?;
         Ok(check(sols)?.into_iter().map(|s| self.answer(s)).collect())
     }
 
@@ -1173,9 +1312,9 @@ impl Solver {
     /// None with nothing to check (no obstacles, no self-collision).
     fn clearance(&self, py: Python<'_>, q: &Bound<'_, PyAny>) -> PyResult<Option<(f64, String)>> {
         let q = vector(q, "q", self.base.chain().dof())?;
-        Ok(self.with(py, |s| {
+        self.with(py, |s| {
             s.clearance(&q).map(|c| (c.distance, s.describe(&c)))
-        }))
+        })
     }
 
     /// For benchmarks: tracks each pose of an (N, 4, 4) array from the
@@ -1205,7 +1344,7 @@ impl Solver {
                 }
             }
             Ok(out)
-        });
+        })?;
         Ok(PyArray1::from_vec(py, check(times)?))
     }
 
@@ -1235,7 +1374,7 @@ impl Solver {
             start_candidates,
             ..engine::PathSettings::default()
         };
-        let answer = self.with(py, |s| s.path(&goals, start.as_deref(), &settings));
+        let answer = self.with(py, |s| s.path(&goals, start.as_deref(), &settings))?;
         Ok(Path {
             answer: check(answer)?,
             dof: self.base.chain().dof(),
@@ -1289,6 +1428,14 @@ impl Solver {
             Some(p) => p.install(|| self.base.solve_all(&goals)),
             None => self.base.solve_all(&goals),
         });
+        if let Some(e) = self
+            .validity_error
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .take()
+        {
+            return Err(e);
+        }
         let n = sols.len();
         let dof = self.base.chain().dof();
         let status: Vec<i64> = sols.iter().map(|s| Status::of(&s.status) as i64).collect();

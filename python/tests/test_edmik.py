@@ -438,3 +438,58 @@ def test_clearance_and_timed_track():
     path = np.stack([r.fk(q + 0.001 * k) for k in range(1, 11)])
     ms = solver.timed_track(path, q)
     assert ms.shape == (10,) and np.all(ms > 0)
+
+
+def test_planner_queries_tolerance_preference_consistency():
+    r = robot()
+    rng = np.random.default_rng(5)
+    q = random_q(r, rng)
+    pose = r.fk(q)
+    # A free tool axis: the roll about z turns, the axis and position hold.
+    turned = pose.copy()
+    c, s = math.cos(1.0), math.sin(1.0)
+    turned[:3, :3] = pose[:3, :3] @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+    free = edmik.Solver(r, tolerance={"position": 1e-6, "free_axis": 1e-6})
+    sol = free.solve(turned)
+    assert sol, sol
+    tip = r.fk(sol.q)
+    assert np.linalg.norm(tip[:3, 3] - turned[:3, 3]) <= 1e-6
+    assert np.degrees(math.acos(min(1.0, tip[:3, 2] @ turned[:3, 2]))) < 1e-3
+    with pytest.raises(ValueError, match="unknown key"):
+        edmik.Solver(r, tolerance={"angle": 0.1})
+    # Nearest to a reference never travels farther than fast.
+    ref = q + 0.05
+    fast = edmik.Solver(r).solve(pose, q0=ref)
+    near = edmik.Solver(r, prefer="nearest", reference=ref).solve(pose, q0=ref)
+    assert near and near.travel <= fast.travel + 1e-9
+    # Consistency limits hold in the answer.
+    cons = edmik.Solver(r, reference=q + 0.02, consistency=0.1).solve(pose, q0=q + 0.02)
+    assert cons and np.all(np.abs(cons.q - (q + 0.02)) <= 0.1 + 1e-9)
+    with pytest.raises(ValueError, match="consistency"):
+        edmik.Solver(r, consistency=[0.1, 0.2]).solve(pose)
+
+
+def test_validity_callback_rejects_and_raises():
+    r = edmik.Robot.planar(3)
+    pose = r.fk([0.3, 0.8, -0.2])
+    seen = []
+
+    def elbow_down(q):
+        seen.append(q.copy())
+        return q[1] < 0.0
+
+    solver = edmik.Solver(r, validity=elbow_down)
+    sol = solver.solve(pose)
+    assert sol and sol.q[1] < 0.0 and seen
+    assert all(isinstance(q, np.ndarray) and q.shape == (3,) for q in seen)
+    # The same through with_options, and in a batch.
+    out = edmik.Solver(r).with_options(validity=elbow_down).solve_batch(np.stack([pose, pose]))
+    assert np.all(out["q"][:, 1] < 0.0)
+
+    def broken(q):
+        raise RuntimeError("planner check failed")
+
+    with pytest.raises(RuntimeError, match="planner check failed"):
+        edmik.Solver(r, validity=broken).solve(pose)
+    with pytest.raises(ValueError, match="callable"):
+        edmik.Solver(r, validity=3)
