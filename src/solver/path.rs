@@ -331,7 +331,6 @@ struct Trace {
     /// Weighted joint travel and path length of the steps accepted.
     travel: f64,
     length: f64,
-    steps: usize,
     least: Option<(Clearance, f64)>,
     bound: f64,
     largest: f64,
@@ -347,7 +346,6 @@ impl Trace {
             reached: 0,
             travel: 0.0,
             length: 0.0,
-            steps: 0,
             least: None,
             bound: f64::INFINITY,
             largest: 0.0,
@@ -609,7 +607,6 @@ impl Solver {
                 trace.largest = most.fold(trace.largest, f64::max);
                 trace.travel += self.distance(&q, &q_from);
                 trace.length += span;
-                trace.steps += 1;
                 trace.push(point, a.clearance);
                 Ok(())
             }
@@ -686,7 +683,7 @@ impl Solver {
         let relative = || {
             let travel = self.distance(&q, q_from);
             let allowed = settings.jump_factor * span * trace.travel / trace.length;
-            let checked = settings.jump_factor > 0.0 && trace.steps > 0 && trace.length > 1e-12;
+            let checked = settings.jump_factor > 0.0 && trace.length > 1e-12;
             let most = moves.clone().enumerate().max_by(|x, y| x.1.total_cmp(&y.1));
             (checked && travel > allowed).then(|| PathStop::Jump {
                 joint: most.map_or(0, |m| m.0),
