@@ -255,6 +255,38 @@ fn an_iteration_budget_below_the_goal_path_is_kept() {
 }
 
 #[test]
+fn an_attempt_that_another_follows_gets_a_few_iterations_each_restart_twice_as_many() {
+    // UR10 (no goal path): attempt k spends at most 4·2^(k−1) iterations, so
+    // k attempts at most 4·(2^k − 1); a lone attempt is not capped.
+    let chain = common::ur10();
+    assert_eq!(Config::default().tuning.attempt_iterations, 4);
+    let mut capped = common::solver(chain.clone(), Config::default(), common::attempts(50));
+    let mut lone = common::solver(chain.clone(), Config::default(), common::attempts(1));
+    let mut rng = common::rng(31);
+    let (mut restarted, mut longest_lone) = (0, 0);
+    for _ in 0..100 {
+        let goal = goal_of(&chain, &chain.random_config(&mut rng));
+        let sol = capped.solve(&goal);
+        assert_eq!(sol.status, Status::Solved);
+        verify(&chain, &goal, &sol.q).unwrap();
+        let bound = 4 * ((1usize << sol.attempts.min(20)) - 1);
+        assert!(
+            sol.iterations <= bound,
+            "{} iterations in {} attempts",
+            sol.iterations,
+            sol.attempts
+        );
+        restarted += usize::from(sol.attempts > 1);
+        longest_lone = longest_lone.max(lone.solve(&goal).iterations);
+    }
+    assert!(restarted > 0, "no goal needed a restart");
+    assert!(
+        longest_lone > 4,
+        "a lone attempt ran at most {longest_lone}"
+    );
+}
+
+#[test]
 #[ignore = "needs ../shared"]
 fn restarts_from_the_start_pool_need_fewer_attempts_than_random_ones() {
     // PUMA 560: about one goal in six needs a restart.

@@ -153,6 +153,17 @@ pub struct Tuning {
     pub stall_ratio: f64,
     /// `stall_ratio` among obstacles. Default 0.75.
     pub stall_ratio_among_obstacles: f64,
+    /// With probes and more than one attempt, most trust-region iterations
+    /// the first attempt in free space spends on its goal (after its goal
+    /// path) before the next start gets the budget; each further attempt
+    /// may spend twice as many as the one before (0: no cap). An attempt that
+    /// solves takes 1.4–2.8 on average; one that fails ran 14–19 (see
+    /// docs/profile.md). Default 4.
+    pub attempt_iterations: usize,
+    /// `attempt_iterations` among obstacles, where an attempt's later
+    /// iterations steer the points around obstacles (a cap of 4 or 6 made
+    /// the bundled scenes 2–9× slower). Default 0 (no cap).
+    pub attempt_iterations_among_obstacles: usize,
     /// Iterations over which the stall rule compares the cost. Default 3.
     pub stall_window: usize,
     /// Pose error (metres, and radians) within which a stalled attempt's
@@ -186,7 +197,7 @@ pub struct Tuning {
     /// (within 10 % of the first of them): a goal just beyond what the chain
     /// reaches exactly. The best is the answer, reported
     /// [`Approximate`](super::Status::Approximate) (0: try every attempt).
-    /// Default 3.
+    /// Default 0.
     pub imprecise_attempts: usize,
     /// With [`Prefer::Nearest`], the valid answers collected (from the first
     /// start, then from the pool's entries nearest the reference) before the
@@ -214,6 +225,8 @@ impl Default for Tuning {
             stall_ratio: 0.8,
             stall_ratio_among_obstacles: 0.75,
             stall_window: 3,
+            attempt_iterations: 4,
+            attempt_iterations_among_obstacles: 0,
             stall_polish_within: 0.01,
             flips: true,
             continuation_gate: std::f64::consts::FRAC_PI_4,

@@ -659,7 +659,7 @@ impl Solver {
             }
             self.q.copy_from_slice(q_from);
             self.clamp(chain);
-            (a, _) = self.attempt(setup, &goal, false, false);
+            (a, _) = self.attempt(setup, &goal, false, false, None);
         }
         if !a.failures.none() {
             if let Some(joint) = limit {
