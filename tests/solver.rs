@@ -256,10 +256,11 @@ fn an_iteration_budget_below_the_goal_path_is_kept() {
 
 #[test]
 fn an_attempt_that_another_follows_gets_a_few_iterations_each_restart_twice_as_many() {
-    // UR10 (no goal path): attempt k spends at most 4·2^(k−1) iterations, so
-    // k attempts at most 4·(2^k − 1); a lone attempt is not capped.
+    // UR10 (no goal path): attempt k spends at most c·2^(k−1) iterations, so
+    // k attempts at most c·(2^k − 1); a lone attempt is not capped.
     let chain = common::ur10();
-    assert_eq!(Config::default().tuning.attempt_iterations, 4);
+    let cap = Config::default().tuning.attempt_iterations;
+    assert!(cap > 0, "the cap is on by default");
     let mut capped = common::solver(chain.clone(), Config::default(), common::attempts(50));
     let mut lone = common::solver(chain.clone(), Config::default(), common::attempts(1));
     let mut rng = common::rng(31);
@@ -269,7 +270,7 @@ fn an_attempt_that_another_follows_gets_a_few_iterations_each_restart_twice_as_m
         let sol = capped.solve(&goal);
         assert_eq!(sol.status, Status::Solved);
         verify(&chain, &goal, &sol.q).unwrap();
-        let bound = 4 * ((1usize << sol.attempts.min(20)) - 1);
+        let bound = cap * ((1usize << sol.attempts.min(20)) - 1);
         assert!(
             sol.iterations <= bound,
             "{} iterations in {} attempts",
@@ -281,7 +282,7 @@ fn an_attempt_that_another_follows_gets_a_few_iterations_each_restart_twice_as_m
     }
     assert!(restarted > 0, "no goal needed a restart");
     assert!(
-        longest_lone > 4,
+        longest_lone > cap,
         "a lone attempt ran at most {longest_lone}"
     );
 }

@@ -46,15 +46,18 @@ impl Solver {
     /// verification, the answer left in `self.q`. With polish on, the solve
     /// runs in chunks of `polish_probe` iterations and hands over as soon as
     /// the recovered angles polish to a precise, verified answer. `path`:
-    /// whether the solve may follow a goal path first. `cap`: most
-    /// iterations on the goal after that path ([`Solver::attempt_cap`]).
+    /// whether the solve may follow a goal path first. `index`: the
+    /// attempt's number in the restart loop (from 1), which caps its
+    /// iterations where another start follows
+    /// ([`Tuning::attempt_iterations`](super::Tuning::attempt_iterations));
+    /// `None`: not capped.
     pub(super) fn attempt(
         &mut self,
         setup: &Setup,
         goal: &Goal,
         obstacles: bool,
         path: bool,
-        cap: Option<usize>,
+        index: Option<usize>,
     ) -> (Attempt, Report) {
         let chain = &setup.chain;
         let kind = GoalKind::of(goal);
@@ -80,15 +83,14 @@ impl Solver {
                 .max(self.setup.config.tuning.polish_handoff);
         }
         let mut budget = tr.max_iterations;
-        let (probe, stall_ratio) = if setup.obstacles.is_empty() {
-            (
-                self.setup.config.tuning.polish_probe,
-                self.setup.config.tuning.stall_ratio,
-            )
+        let t = &self.setup.config.tuning;
+        let (probe, stall_ratio, cap) = if setup.obstacles.is_empty() {
+            (t.polish_probe, t.stall_ratio, t.attempt_iterations)
         } else {
             (
-                self.setup.config.tuning.polish_probe_among_obstacles,
-                self.setup.config.tuning.stall_ratio_among_obstacles,
+                t.polish_probe_among_obstacles,
+                t.stall_ratio_among_obstacles,
+                t.attempt_iterations_among_obstacles,
             )
         };
         let chunk = if polish && probe > 0 { probe } else { budget };
@@ -100,7 +102,12 @@ impl Solver {
         if let Some((path, stages)) = path.then(|| self.goal_path(setup, goal)).flatten() {
             total = Some(self.follow(graph, chain, goal, &path, stages, &tr));
         }
-        if let Some(cap) = cap {
+        // Where another start follows, an attempt that has not converged
+        // within a few iterations on its goal rarely does: the next start
+        // costs less. The cap doubles with each attempt, so that a goal that
+        // needs a long solve still gets one (past 2²⁰ the budget binds).
+        if let Some(k) = index.filter(|_| chunk < budget && more_attempts && cap > 0) {
+            let cap = cap.saturating_mul(1 << k.saturating_sub(1).min(20));
             budget = budget.min(total.map_or(0, |t| t.iterations) + cap);
         }
         loop {
@@ -189,27 +196,6 @@ impl Solver {
             }
             return (a, sum);
         }
-    }
-
-    /// Most iterations attempt `index` (from 1) spends on its goal, where
-    /// another start follows: an attempt that has not converged within a
-    /// few rarely does, and the next start costs less than going on. The
-    /// cap ([`Tuning::attempt_iterations`](super::Tuning::attempt_iterations))
-    /// doubles with each attempt, so that a goal that needs a long solve
-    /// still gets one; `None` (no cap) with probes off, with one attempt, or
-    /// with a cap of 0.
-    pub(super) fn attempt_cap(&self, setup: &Setup, index: usize) -> Option<usize> {
-        let t = &self.setup.config.tuning;
-        let (probe, cap) = if setup.obstacles.is_empty() {
-            (t.polish_probe, t.attempt_iterations)
-        } else {
-            (
-                t.polish_probe_among_obstacles,
-                t.attempt_iterations_among_obstacles,
-            )
-        };
-        let on = self.setup.config.polish && probe > 0 && self.options.max_attempts > 1;
-        (on && cap > 0).then(|| cap.saturating_mul(1 << index.saturating_sub(1).min(20)))
     }
 
     /// The goal path an attempt from `self.q` follows first, and its

@@ -156,13 +156,11 @@ pub struct Tuning {
     /// With probes and more than one attempt, most trust-region iterations
     /// the first attempt in free space spends on its goal (after its goal
     /// path) before the next start gets the budget; each further attempt
-    /// may spend twice as many as the one before (0: no cap). An attempt that
-    /// solves takes 1.4–2.8 on average; one that fails ran 14–19 (see
-    /// docs/profile.md). Default 4.
+    /// may spend twice as many as the one before (0: no cap; why 4:
+    /// docs/method.md, "Capped attempts"). Default 4.
     pub attempt_iterations: usize,
     /// `attempt_iterations` among obstacles, where an attempt's later
-    /// iterations steer the points around obstacles (a cap of 4 or 6 made
-    /// the bundled scenes 2–9× slower). Default 0 (no cap).
+    /// iterations steer the points around them. Default 0 (no cap).
     pub attempt_iterations_among_obstacles: usize,
     /// Iterations over which the stall rule compares the cost. Default 3.
     pub stall_window: usize,

@@ -635,8 +635,7 @@ impl Solver {
                 attempts % 2 == 0 && !setup.spheres.is_empty() && redundant(chain, goal);
             // A warm start's previous answer is near the goal: no path.
             let path = !(warm && attempts == 1);
-            let cap = self.attempt_cap(&setup, attempts);
-            let (a, report) = self.attempt(&setup, goal, with_obstacles, path, cap);
+            let (a, report) = self.attempt(&setup, goal, with_obstacles, path, Some(attempts));
             iterations += report.iterations;
             inner += report.inner_iterations;
             let k = if setup.obstacles.is_empty() {
