@@ -1,7 +1,7 @@
 //! Issue 19's item 2: what makes first attempts fail. For each arm of the
-//! free-space suite, 1000 goals by forward kinematics of random
-//! configurations within the limits (seed 11, as `edmik table --suite
-//! free-space --seed 11` draws them), one attempt from the default start
+//! free-space suite, the 1000 goals of `edmik table --suite free-space
+//! --seed 11` (forward kinematics of random configurations within the
+//! limits), one attempt from the default start
 //! (`Solver::start_for`), and for the goals it does not solve:
 //!
 //! - **at a limit**: the failed answer has a joint within 1e-6 rad of a
@@ -11,46 +11,33 @@
 //!   joint named where one joint holds most of them, with the failure rate
 //!   by the size of that joint's angle in the goal's own configuration
 //!   (π/8 bins from 0 to π);
-//! - **flips**: one attempt from each inner joint's [`Chain::flip`] of the
+//! - **flips**: one attempt from each inner joint's `Chain::flip` of the
 //!   failed answer (the joint's axis mirrored in the plane of its
 //!   neighbours, exact or not), against the solver's own second attempt
-//!   (`max_attempts = 2`: the first attempt capped, then the start pool).
+//!   (`max_attempts = 2`: the first attempt capped, then the start pool),
+//!   and from the one flip whose tip comes closest to the goal.
 //!
 //! `cargo run --release --example first_failures [ROBOTS_DIR]` (default
 //! `../shared/robots`, the suite's URDFs).
 
 use std::f64::consts::PI;
+use std::path::Path;
 
+use edmik::eval::{self, RowSpec};
 use edmik::rand::SeedableRng;
-use edmik::{Chain, Config, Goal, Options, Solver, Status};
+use edmik::{Config, Goal, Options, Solver, Status};
 use rand_chacha::ChaCha8Rng;
 
 fn main() -> edmik::Result<()> {
     let dir = std::env::args()
         .nth(1)
         .unwrap_or_else(|| "../shared/robots".into());
-    let arms = [
-        ("ur10", "ur10.urdf", "world", "ee_link"),
-        ("ur5", "ur5.urdf", "world", "ee_link"),
-        ("ur3", "ur3.urdf", "world", "ee_link"),
-        ("panda", "panda.urdf", "panda_link0", "panda_link8"),
-        ("iiwa14", "iiwa14.urdf", "base_link", "tool0"),
-        ("iiwa7", "iiwa7.urdf", "lbr_iiwa_link_0", "lbr_iiwa_link_7"),
-        (
-            "jaco2",
-            "kinova_jaco2.urdf",
-            "base",
-            "j2s6s200_end_effector",
-        ),
-        ("irb140", "abb_irb140.urdf", "base_link", "tool0"),
-        ("kr16", "kuka_kr16_2.urdf", "base_link", "tool0"),
-        ("kr120", "kuka_kr120r2500pro.urdf", "base_link", "tool0"),
-        ("kr210", "kuka_kr210l150.urdf", "base_link", "tool0"),
-        ("puma560", "puma560.urdf", "link1", "link7"),
-    ];
-    for (name, file, base, tip) in arms {
-        let chain = Chain::from_urdf_file(format!("{dir}/{file}"), base, tip)?;
-        report(name, &chain)?;
+    let (rows, notes) = eval::free_space_rows(Path::new(&dir))?;
+    for note in notes {
+        eprintln!("{note}");
+    }
+    for spec in &rows {
+        report(spec)?;
     }
     Ok(())
 }
@@ -61,9 +48,12 @@ fn straight(q: f64, tol: f64) -> bool {
     r < tol || PI - r < tol
 }
 
-fn report(name: &str, chain: &Chain) -> edmik::Result<()> {
+fn report(spec: &RowSpec) -> edmik::Result<()> {
+    let (name, chain) = (&spec.robot, &spec.chain);
     let n = chain.dof();
-    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    // The table's goals: its row seed, one configuration a goal (as
+    // `eval::for_each_trial` draws them for a row with the URDF's limits).
+    let mut rng = ChaCha8Rng::seed_from_u64(eval::row_seed(11, spec));
     let goals: Vec<(Vec<f64>, Goal)> = (0..1000)
         .map(|_| {
             let q = chain.random_config(&mut rng);
@@ -81,7 +71,7 @@ fn report(name: &str, chain: &Chain) -> edmik::Result<()> {
     };
     let (mut one, mut two) = (solver_with(1)?, solver_with(2)?);
     let mut frames = vec![Default::default(); n + 1];
-    let (mut failed, mut at_limit, mut second) = (0, 0, 0);
+    let (mut failed, mut at_limit, mut second, mut closest) = (0, 0, 0, 0);
     let mut singular = vec![0usize; n];
     let mut by_flip = vec![0usize; n];
     let mut failed_goals = Vec::new();
@@ -107,6 +97,20 @@ fn report(name: &str, chain: &Chain) -> edmik::Result<()> {
             *count += usize::from(one.solve_from(g, &b)?.status == Status::Solved);
         }
         second += usize::from(two.solve(g).status == Status::Solved);
+        // The flip whose tip comes closest to the goal (the solver's
+        // closeness of starts: metres plus `0.3 · reach / π` a radian).
+        let mut nearest = (f64::INFINITY, s.q.clone());
+        for j in 1..n - 1 {
+            let mut b = s.q.clone();
+            chain.flip(&mut b, j, &mut frames);
+            chain.clamp(&mut b);
+            let (pe, oe) = g.errors(&chain.fk(&b));
+            let c = pe + 0.3 * chain.reach() / PI * oe;
+            if c < nearest.0 {
+                nearest = (c, b);
+            }
+        }
+        closest += usize::from(one.solve_from(g, &nearest.1)?.status == Status::Solved);
     }
     let pct = |k: usize| 100.0 * k as f64 / failed.max(1) as f64;
     println!(
@@ -115,12 +119,13 @@ fn report(name: &str, chain: &Chain) -> edmik::Result<()> {
         singular.iter().map(|&k| pct(k).round()).collect::<Vec<_>>()
     );
     println!(
-        "  one attempt from the failed answer's flip of joint 1..{} solves {:?} %; the solver's second attempt {:.0} %",
+        "  one attempt from the failed answer's flip of joint 1..{} solves {:?} %; the flip whose tip comes closest {:.0} %; the solver's second attempt {:.0} %",
         n - 2,
         by_flip[1..n - 1]
             .iter()
             .map(|&k| pct(k).round())
             .collect::<Vec<_>>(),
+        pct(closest),
         pct(second)
     );
     // Where one joint ends straight in most failed answers: the failure
