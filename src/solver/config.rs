@@ -144,7 +144,8 @@ pub struct Tuning {
     pub polish_probe: usize,
     /// `polish_probe` among obstacles. Default 2.
     pub polish_probe_among_obstacles: usize,
-    /// Most closed-form steps of a probe (no QP). Default 20.
+    /// Most closed-form steps of a probe (no QP). Default 25 (measured
+    /// against 6–40 in docs/profile.md).
     pub polish_probe_steps: usize,
     /// With probes and more than one attempt, an attempt in free space stops
     /// when `stall_window` iterations leave its cost above this fraction of
@@ -219,7 +220,7 @@ impl Default for Tuning {
             polish_handoff: 3e-3,
             polish_probe: 1,
             polish_probe_among_obstacles: 2,
-            polish_probe_steps: 20,
+            polish_probe_steps: 25,
             stall_ratio: 0.8,
             stall_ratio_among_obstacles: 0.75,
             stall_window: 3,
