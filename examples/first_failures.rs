@@ -90,27 +90,24 @@ fn report(spec: &RowSpec) -> edmik::Result<()> {
         for (count, &q) in singular.iter_mut().zip(&s.q) {
             *count += usize::from(straight(q, 0.005));
         }
+        // Each flip's attempt; and whether the flip whose tip comes closest
+        // to the goal solved (the solver's closeness of starts: metres plus
+        // `0.3 · reach / π` a radian).
+        let mut nearest = (f64::INFINITY, false);
         for (j, count) in by_flip.iter_mut().enumerate().take(n - 1).skip(1) {
             let mut b = s.q.clone();
             chain.flip(&mut b, j, &mut frames);
             chain.clamp(&mut b);
-            *count += usize::from(one.solve_from(g, &b)?.status == Status::Solved);
-        }
-        second += usize::from(two.solve(g).status == Status::Solved);
-        // The flip whose tip comes closest to the goal (the solver's
-        // closeness of starts: metres plus `0.3 · reach / π` a radian).
-        let mut nearest = (f64::INFINITY, s.q.clone());
-        for j in 1..n - 1 {
-            let mut b = s.q.clone();
-            chain.flip(&mut b, j, &mut frames);
-            chain.clamp(&mut b);
+            let solved = one.solve_from(g, &b)?.status == Status::Solved;
+            *count += usize::from(solved);
             let (pe, oe) = g.errors(&chain.fk(&b));
             let c = pe + 0.3 * chain.reach() / PI * oe;
             if c < nearest.0 {
-                nearest = (c, b);
+                nearest = (c, solved);
             }
         }
-        closest += usize::from(one.solve_from(g, &nearest.1)?.status == Status::Solved);
+        closest += usize::from(nearest.1);
+        second += usize::from(two.solve(g).status == Status::Solved);
     }
     let pct = |k: usize| 100.0 * k as f64 / failed.max(1) as f64;
     println!(
