@@ -228,6 +228,52 @@ fn nearest_never_travels_farther_than_fast_and_comes_close_to_the_best_of_50_res
 }
 
 #[test]
+fn nearest_on_the_ur10_and_iiwa14_never_travels_farther_than_fast_and_takes_the_nearest_turns() {
+    // The protocol of `examples/nearest_travel.rs` (whose 50 restarts a goal
+    // are drawn and not solved here): `nearest` once answered a UR10 goal
+    // with more travel than `fast`, and took angles of the UR10's ±2π joints
+    // a whole turn away from the reference.
+    for chain in [common::ur10(), common::iiwa14()] {
+        let mut rng = common::rng(21);
+        let mut fast = solver(&chain, Options::default());
+        let mut nearest = solver(
+            &chain,
+            Options {
+                prefer: Prefer::Nearest,
+                ..Options::default()
+            },
+        );
+        for _ in 0..100 {
+            let current = chain.random_config(&mut rng);
+            let goal = Goal::reached_in_full(&chain, &chain.random_config(&mut rng));
+            for _ in 0..50 {
+                chain.random_config(&mut rng);
+            }
+            let f = fast.solve_from(&goal, &current).unwrap();
+            let n = nearest.solve_from(&goal, &current).unwrap();
+            assert_eq!((f.status, n.status), (Status::Solved, Status::Solved));
+            assert!(
+                n.travel <= f.travel + 1e-9,
+                "{}: nearest {} > fast {}",
+                chain.name,
+                n.travel,
+                f.travel
+            );
+            for ((&q, &r), joint) in n.q.iter().zip(&current).zip(&chain.joints) {
+                let l = joint.limits.unwrap();
+                for other in [q - std::f64::consts::TAU, q + std::f64::consts::TAU] {
+                    assert!(
+                        !l.contains(other, 0.0) || (other - r).abs() >= (q - r).abs(),
+                        "{}: {q} where {other} is nearer {r}",
+                        chain.name
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
 fn consistency_limits_hold_in_every_answer() {
     let chain = common::panda();
     let mut rng = common::rng(33);

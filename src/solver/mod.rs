@@ -44,7 +44,7 @@ use crate::graph::{Edge, Graph, Sphere};
 use crate::obstacle::{Obstacle, cover};
 use crate::polish::Polisher;
 use crate::riemannian::Workspace;
-use crate::robot::{Chain, ChainKind, Limits};
+use crate::robot::{Chain, ChainKind, Limits, nearest_turn};
 
 use attempt::Attempt;
 use starts::Pool;
@@ -83,6 +83,9 @@ pub(crate) struct Setup {
 struct Found {
     answers: Vec<(Attempt, Vec<f64>)>,
     turns: Vec<(Attempt, Vec<f64>)>,
+    /// Each answer is kept at the turns of its angles nearest the reference
+    /// (`nearest`, one answer; [`Solver::solve_many`] keeps turns apart).
+    nearest_turns: bool,
 }
 
 /// Which graph an attempt uses: the solver's shared one, or one built for
@@ -570,26 +573,41 @@ impl Solver {
         self.rejections = 0;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut best: Option<(Attempt, Vec<f64>)> = None;
-        let mut found = Found::default();
+        let nearest = prefer == Prefer::Nearest && many.is_none();
+        let mut found = Found {
+            nearest_turns: nearest,
+            ..Found::default()
+        };
         // Pool entries used so far, and (several answers) the starts tried.
         let mut pool_next = 0;
+        // `nearest`: whether the pool is ranked by travel too, and the
+        // entries tried before it was.
+        let (mut by_travel, mut pooled_before) = (false, Vec::new());
         let mut starts: Vec<Vec<f64>> = Vec::new();
         let (mut iterations, mut inner) = (0, 0);
         let mut attempts = 0;
         // Alike approximate attempts, and the pose error of the first of them.
         let mut imprecise = (0usize, f64::INFINITY);
         let mut warm_win = false;
-        if warm && self.setup.config.polish {
-            self.q.copy_from_slice(start);
+        // A warm start polishes from the previous answer first; `nearest`
+        // from the reference (its answer, if valid, one of those compared).
+        if (warm || nearest) && self.setup.config.polish {
+            self.q
+                .copy_from_slice(if warm { start } else { reference.as_slice() });
             let polish = self.polish(&setup, goal);
             let a = self.verify(&setup, goal, None, 0.0, Some(polish));
-            warm_win = a.failures.none();
-            if warm_win {
+            warm_win = a.failures.none() && warm;
+            if a.failures.none() {
                 self.keep(&setup, goal, &a, &reference, separation, &mut found);
             }
             best = Some((a, self.q.clone()));
         }
-        while found.answers.len() < wanted && attempts < self.options.max_attempts {
+        // Whether `nearest` has the answer `fast` returns: it makes at least
+        // the attempts `fast` makes.
+        let mut fast_found = warm_win;
+        while (found.answers.len() < wanted || (nearest && !fast_found))
+            && attempts < self.options.max_attempts
+        {
             if warm_win && wanted == 1 {
                 break;
             }
@@ -602,16 +620,28 @@ impl Solver {
                 let k = attempts - 1;
                 let mut pooled = false;
                 if k % 3 != 2 {
-                    // Several answers: skip entries near one found already
-                    // (up to whole turns), which would most likely end there.
-                    let near = (prefer == Prefer::Nearest && many.is_none())
-                        .then_some(reference.as_slice());
-                    while self.pool_start(&setup, goal, pool_next, near) {
+                    // `nearest` ranks the pool by travel from the reference
+                    // too once it has an answer; until then it makes the
+                    // restarts `fast` makes, so that its answers include
+                    // the one `fast` returns.
+                    let near = (nearest && fast_found).then_some(reference.as_slice());
+                    if near.is_some() && !by_travel {
+                        (by_travel, pool_next) = (true, 0);
+                    }
+                    while let Some(i) = self.pool_start(&setup, goal, pool_next, near) {
                         pool_next += 1;
+                        if pooled_before.contains(&i) {
+                            continue;
+                        }
+                        // Several answers: skip entries near one found already
+                        // (up to whole turns), which would most likely end there.
                         let close = |q: &Vec<f64>| self.wrapped_distance(q, &self.q) < POOL_SPREAD;
                         let near = many.is_some()
                             && (found.answers.iter().any(|(_, q)| close(q))
                                 || starts.iter().any(close));
+                        if nearest && !by_travel {
+                            pooled_before.push(i);
+                        }
                         if !near {
                             pooled = true;
                             break;
@@ -655,8 +685,9 @@ impl Solver {
                 };
             }
             if a.failures.none() {
+                fast_found = true;
                 self.keep(&setup, goal, &a, &reference, separation, &mut found);
-                if many.is_some() {
+                if many.is_some() || nearest {
                     self.keep_flips(&setup, goal, &a, &reference, separation, &mut found);
                 }
             }
@@ -732,7 +763,8 @@ impl Solver {
     }
 
     /// Keeps the valid answer `a` (in `self.q`), for [`Prefer::Nearest`]
-    /// after sliding it towards the reference, unless it lies within
+    /// after sliding it towards the reference (and, where `found` asks, with
+    /// each angle at its turn nearest the reference), unless it lies within
     /// `separation` of one found before: among `found.answers`, or where it
     /// is that close to one only up to whole turns of its joints, among
     /// `found.turns`.
@@ -747,6 +779,9 @@ impl Solver {
     ) {
         let mut a = *a;
         if self.options.prefer == Prefer::Nearest {
+            if found.nearest_turns {
+                self.nearest_turns(&setup.chain, reference);
+            }
             a = self.slide(setup, goal, a, reference);
         }
         let sep = separation.max(1e-9);
@@ -779,7 +814,10 @@ impl Solver {
         }
         let mut a = a;
         let mut travel = self.distance(&self.q, reference);
-        let mut step = 1.0;
+        // Half way first: a whole step would polish from the reference
+        // itself, which `nearest` has done already, and leave the answer's
+        // own branch.
+        let mut step = 0.5;
         let mut at = self.q.clone();
         for _ in 0..setup.config.tuning.nearest_slide_steps {
             if travel < 1e-9 || step < 1.0 / 64.0 {
@@ -822,6 +860,19 @@ impl Solver {
             false
         });
         self.q = answer;
+    }
+
+    /// Takes each angle of `self.q`, of its values whole turns apart, as the
+    /// one within the current solve's limits nearest to `reference`: the
+    /// same configuration, the least travel.
+    fn nearest_turns(&mut self, chain: &Chain, reference: &[f64]) {
+        let chain = match &self.windowed {
+            Some(w) if self.window_on => w,
+            _ => chain,
+        };
+        for ((q, &r), joint) in self.q.iter_mut().zip(reference).zip(&chain.joints) {
+            *q = nearest_turn(*q, r, joint.limits);
+        }
     }
 
     /// Clamps `self.q` into the limits the current solve keeps.

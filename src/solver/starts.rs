@@ -124,17 +124,17 @@ impl Solver {
     }
 
     /// A restart from the start pool into `self.q`: its `k`-th closest entry
-    /// to `goal` (`k` from 0; the entries are ranked when `k` is 0). False
-    /// once the pool is used up.
+    /// to `goal` (`k` from 0; the entries are ranked when `k` is 0), and
+    /// the entry's index in the pool. `None` once the pool is used up.
     pub(super) fn pool_start(
         &mut self,
         setup: &Setup,
         goal: &Goal,
         k: usize,
         reference: Option<&[f64]>,
-    ) -> bool {
+    ) -> Option<usize> {
         if setup.config.start_pool == 0 {
-            return false;
+            return None;
         }
         let pool = setup.pool();
         let n = setup.chain.dof();
@@ -157,11 +157,9 @@ impl Solver {
             // Ties keep the pool's order: deterministic.
             self.pool_order.sort_by(|a, b| a.0.total_cmp(&b.0));
         }
-        let Some(&(_, i)) = self.pool_order.get(k) else {
-            return false;
-        };
+        let &(_, i) = self.pool_order.get(k)?;
         self.q.copy_from_slice(&pool.q[i * n..(i + 1) * n]);
-        true
+        Some(i)
     }
 
     /// A random configuration within limits into `self.q`: the first of a few
