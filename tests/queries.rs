@@ -23,6 +23,17 @@ fn solver(chain: &Chain, options: Options) -> Solver {
     s
 }
 
+/// A solver for `chain` in free space that prefers the nearest answer.
+fn nearest_solver(chain: &Chain) -> Solver {
+    solver(
+        chain,
+        Options {
+            prefer: Prefer::Nearest,
+            ..Options::default()
+        },
+    )
+}
+
 /// The UR10 to `tool0`, whose z axis is the flange normal.
 fn ur10_tool0() -> Chain {
     common::robot("ur10.urdf", "world", "tool0")
@@ -163,13 +174,7 @@ fn nearest_never_travels_farther_than_fast_and_comes_close_to_the_best_of_50_res
     let chain = common::panda();
     let mut rng = common::rng(21);
     let mut fast = solver(&chain, Options::default());
-    let mut nearest = solver(
-        &chain,
-        Options {
-            prefer: Prefer::Nearest,
-            ..Options::default()
-        },
-    );
+    let mut nearest = nearest_solver(&chain);
     let mut single = solver(&chain, common::attempts(1));
     let (mut sum_nearest, mut sum_best, mut sum_fast) = (0.0, 0.0, 0.0);
     let (mut time_fast, mut time_nearest) = (0.0, 0.0);
@@ -236,13 +241,7 @@ fn nearest_on_the_ur10_and_iiwa14_never_travels_farther_than_fast_and_takes_the_
     for chain in [common::ur10(), common::iiwa14()] {
         let mut rng = common::rng(21);
         let mut fast = solver(&chain, Options::default());
-        let mut nearest = solver(
-            &chain,
-            Options {
-                prefer: Prefer::Nearest,
-                ..Options::default()
-            },
-        );
+        let mut nearest = nearest_solver(&chain);
         for _ in 0..100 {
             let current = chain.random_config(&mut rng);
             let goal = Goal::reached_in_full(&chain, &chain.random_config(&mut rng));

@@ -198,9 +198,10 @@ pub struct Tuning {
     /// [`Approximate`](super::Status::Approximate) (0: try every attempt).
     /// Default 0.
     pub imprecise_attempts: usize,
-    /// With [`Prefer::Nearest`], the valid answers collected (from the first
-    /// start, then from the pool's entries nearest the reference) before the
-    /// nearest of them is returned. Default 3.
+    /// With [`Prefer::Nearest`], the valid answers collected (from a polish
+    /// from the reference, the attempts [`Prefer::Fast`] makes, then the
+    /// pool's entries nearest the reference; each answer's exact flips
+    /// count) before the nearest of them is returned. Default 3.
     pub nearest_answers: usize,
     /// With [`Prefer::Nearest`], most polishes spent sliding each answer of a
     /// redundant chain towards the reference. Default 8.
@@ -566,9 +567,11 @@ pub enum Prefer {
     #[default]
     Fast,
     /// The answer of least weighted joint travel from the
-    /// [reference](Options::reference): the first start, then starts nearest
-    /// the reference, each answer slid towards it along the goal's solutions
-    /// (see [`Tuning::nearest_answers`]).
+    /// [reference](Options::reference), never more than [`Prefer::Fast`]'s:
+    /// a polish from the reference, the attempts `Fast` makes, then starts
+    /// nearest the reference; each answer with its exact flips, at the turns
+    /// nearest the reference, slid towards it along the goal's solutions
+    /// (see [`Tuning::nearest_answers`]; docs/queries.md).
     Nearest,
     /// The answer with the largest minimum clearance among those found
     /// within the budget (every attempt runs).
