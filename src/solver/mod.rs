@@ -580,9 +580,8 @@ impl Solver {
         };
         // Pool entries used so far, and (several answers) the starts tried.
         let mut pool_next = 0;
-        // `nearest`: whether the pool is ranked by travel too, and the
-        // entries tried before it was.
-        let (mut by_travel, mut pooled_before) = (false, Vec::new());
+        // `nearest`: the pool entries tried before it ranks them by travel.
+        let mut pooled_before = Vec::new();
         let mut starts: Vec<Vec<f64>> = Vec::new();
         let (mut iterations, mut inner) = (0, 0);
         let mut attempts = 0;
@@ -625,9 +624,6 @@ impl Solver {
                     // restarts `fast` makes, so that its answers include
                     // the one `fast` returns.
                     let near = (nearest && fast_found).then_some(reference.as_slice());
-                    if near.is_some() && !by_travel {
-                        (by_travel, pool_next) = (true, 0);
-                    }
                     while let Some(i) = self.pool_start(&setup, goal, pool_next, near) {
                         pool_next += 1;
                         if pooled_before.contains(&i) {
@@ -639,7 +635,7 @@ impl Solver {
                         let near = many.is_some()
                             && (found.answers.iter().any(|(_, q)| close(q))
                                 || starts.iter().any(close));
-                        if nearest && !by_travel {
+                        if nearest && !fast_found {
                             pooled_before.push(i);
                         }
                         if !near {
@@ -685,6 +681,10 @@ impl Solver {
                 };
             }
             if a.failures.none() {
+                if nearest && !fast_found {
+                    // The pool is ranked anew, by travel too.
+                    pool_next = 0;
+                }
                 fast_found = true;
                 self.keep(&setup, goal, &a, &reference, separation, &mut found);
                 if many.is_some() || nearest {
