@@ -368,6 +368,41 @@ fn solve_many_finds_the_closed_form_branches_of_the_ur10() {
     assert!(found as f64 >= 0.99 * total as f64, "{found} of {total}");
 }
 
+/// Once `solve_many` holds its first answer, each further attempt gets the
+/// first attempt's iteration cap (`Tuning::attempt_iterations`, 4), not a
+/// doubled one: on UR10 poses that `fast` solves in one attempt (the same
+/// first attempt), the call's iterations are that attempt's plus at most 4
+/// a later attempt.
+#[test]
+fn solve_many_gives_each_attempt_after_the_first_answer_the_first_attempts_cap() {
+    let chain = common::ur10();
+    let cap = Config::default().tuning.attempt_iterations;
+    assert_eq!(cap, 4);
+    let mut fast = solver(&chain, Options::default());
+    let mut many = solver(&chain, Options::default());
+    let mut rng = common::rng(45);
+    let (mut poses, mut later) = (0, 0);
+    while poses < 30 {
+        let goal = Goal::Pose(chain.fk(&chain.random_config(&mut rng)));
+        let start = fast.start_for(&goal);
+        let f = fast.solve_from(&goal, &start).unwrap();
+        if f.attempts != 1 || f.status != Status::Solved {
+            continue;
+        }
+        poses += 1;
+        let sols = many.solve_many(&goal, &start, 8, SEP).unwrap();
+        let (attempts, iterations) = (sols[0].attempts, sols[0].iterations);
+        later += attempts - 1;
+        assert!(
+            iterations <= f.iterations + cap * (attempts - 1),
+            "{iterations} iterations in {attempts} attempts, the first {}",
+            f.iterations
+        );
+    }
+    // Later attempts were made (poses with fewer than 8 branches run all 50).
+    assert!(later > 100, "{later} later attempts");
+}
+
 #[test]
 fn a_rejecting_validity_check_makes_the_search_go_on_and_is_counted() {
     let chain = Chain::planar(3);

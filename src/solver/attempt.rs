@@ -47,8 +47,9 @@ impl Solver {
     /// runs in chunks of `polish_probe` iterations and hands over as soon as
     /// the recovered angles polish to a precise, verified answer. `path`:
     /// whether the solve may follow a goal path first. `index`: the
-    /// attempt's number in the restart loop (from 1), which caps its
-    /// iterations where another start follows
+    /// attempt's number in the restart loop (from 1; 1 for the attempts
+    /// that look for more answers), which caps its iterations where another
+    /// start follows
     /// ([`Tuning::attempt_iterations`](super::Tuning::attempt_iterations));
     /// `None`: not capped.
     pub(super) fn attempt(

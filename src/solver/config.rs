@@ -157,8 +157,10 @@ pub struct Tuning {
     /// With probes and more than one attempt, most trust-region iterations
     /// the first attempt in free space spends on its goal (after its goal
     /// path) before the next start gets the budget; each further attempt
-    /// may spend twice as many as the one before (0: no cap; why 4:
-    /// docs/method.md, "Capped attempts"). Default 4.
+    /// may spend twice as many as the one before, until the search has a
+    /// valid answer: the attempts that look for more (several answers,
+    /// `nearest`) get this cap each (0: no cap; why 4 and why not doubled
+    /// there: docs/method.md, "Capped attempts"). Default 4.
     pub attempt_iterations: usize,
     /// `attempt_iterations` among obstacles, where an attempt's later
     /// iterations steer the points around them. Default 0 (no cap).

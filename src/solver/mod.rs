@@ -661,7 +661,11 @@ impl Solver {
                 attempts % 2 == 0 && !setup.spheres.is_empty() && redundant(chain, goal);
             // A warm start's previous answer is near the goal: no path.
             let path = !(warm && attempts == 1);
-            let (a, report) = self.attempt(&setup, goal, with_obstacles, path, Some(attempts));
+            // Once the search holds the answer `fast` returns, further
+            // attempts explore for more (several answers, `nearest`): each
+            // gets the first attempt's iteration cap, not a doubled one.
+            let index = if fast_found { 1 } else { attempts };
+            let (a, report) = self.attempt(&setup, goal, with_obstacles, path, Some(index));
             iterations += report.iterations;
             inner += report.inner_iterations;
             let k = if setup.obstacles.is_empty() {
