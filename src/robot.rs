@@ -870,8 +870,15 @@ impl Chain {
     /// assert!((a.translation.vector - b.translation.vector).norm() < 1e-12);
     /// ```
     pub fn flip(&self, q: &mut [f64], j: usize, frames: &mut [Isometry3<f64>]) -> bool {
+        self.flip_off(q, j, frames).is_some_and(|off| off <= 1e-9)
+    }
+
+    /// [`Chain::flip`], returning how far the bodies beyond joint `j + 1`
+    /// ended from where they were, as a fraction of the reach (0 for an
+    /// exact flip); `None`, with `q` unchanged, where `j` has no flip.
+    fn flip_off(&self, q: &mut [f64], j: usize, frames: &mut [Isometry3<f64>]) -> Option<f64> {
         if j == 0 || j + 1 >= self.dof() {
-            return false;
+            return None;
         }
         self.body_frames(q, frames);
         let (a, u) = self.joint_axis(frames, j - 1);
@@ -883,13 +890,10 @@ impl Chain {
         // are parallel; of the two, the one that leaves axis j + 1 closer to
         // the plane.
         let off = |n: Vector3<f64>| n.dot(&(c - a)).abs() + n.dot(&w).abs() * len;
-        let Some(normal) = [u.cross(&w), u.cross(&(c - a))]
+        let normal = [u.cross(&w), u.cross(&(c - a))]
             .into_iter()
             .filter_map(|n| n.try_normalize(1e-12))
-            .min_by(|m, n| off(*m).total_cmp(&off(*n)))
-        else {
-            return false;
-        };
+            .min_by(|m, n| off(*m).total_cmp(&off(*n)))?;
         let mirror = |p: Point3<f64>| p - normal * (2.0 * normal.dot(&(p - a)));
         let (old, before) = ([q[j - 1], q[j], q[j + 1]], frames[j + 2]);
         // Turn joint j − 1 so that axis j lands on its mirror image, then
@@ -918,7 +922,7 @@ impl Chain {
             .zip(corners(&before))
             .map(|(p, o)| (p - o).norm())
             .fold(0.0, f64::max);
-        moved <= 1e-9 * len
+        Some(moved / len)
     }
 
     /// The joints that [`Chain::flip`] flips exactly wherever their
@@ -927,6 +931,22 @@ impl Chain {
     /// in three fixed test configurations, changing the joint's angle in at
     /// least one.
     pub fn flippable(&self) -> Vec<usize> {
+        self.flippable_within(1e-9)
+    }
+
+    /// The joints whose [`Chain::flip`] leaves the bodies beyond joint
+    /// `j + 1` within `tolerance` × the reach of where they were, in the
+    /// three test configurations of [`Chain::flippable`] (which is this at
+    /// 1e-9), changing the joint's angle in at least one. A flip off by a
+    /// little (the KUKA iiwa's shoulder and elbow, whose axes miss each
+    /// other by 0.44 mm) is the start of a short polish to the other branch.
+    ///
+    /// ```
+    /// use edmik::Chain;
+    /// let chain = Chain::planar(4);
+    /// assert_eq!(chain.flippable_within(1e-3), chain.flippable());
+    /// ```
+    pub fn flippable_within(&self, tolerance: f64) -> Vec<usize> {
         let n = self.dof();
         let mut frames = vec![Isometry3::identity(); n + 1];
         // Angles 0.4–2.7 rad, clear of 0 and π (where axes may line up).
@@ -940,13 +960,13 @@ impl Chain {
         (1..n.saturating_sub(1))
             .filter(|&j| {
                 let mut changed = false;
-                let exact = tests.iter().all(|t| {
+                let within = tests.iter().all(|t| {
                     let mut q = t.clone();
-                    let exact = self.flip(&mut q, j, &mut frames);
+                    let off = self.flip_off(&mut q, j, &mut frames);
                     changed |= (nearest_turn(q[j], t[j], None) - t[j]).abs() > 1e-6;
-                    exact
+                    off.is_some_and(|off| off <= tolerance)
                 });
-                exact && changed
+                within && changed
             })
             .collect()
     }

@@ -403,6 +403,48 @@ fn solve_many_gives_each_attempt_after_the_first_answer_the_first_attempts_cap()
     assert!(later > 100, "{later} later attempts");
 }
 
+/// The iiwa 14's shoulder and elbow flips are off by under a millimetre
+/// (`Chain::flippable_within`): a probe from each takes it to the other
+/// branch, so one attempt's answer comes with several distinct ones (its
+/// exact wrist flip alone gives at most two).
+#[test]
+fn one_iiwa14_attempt_gives_the_branches_of_its_inexact_shoulder_and_elbow_flips() {
+    let chain = common::iiwa14();
+    let options = Options {
+        max_attempts: 1,
+        ..Options::default()
+    };
+    let mut s = solver(&chain, options);
+    let mut rng = common::rng(46);
+    let (mut solved, mut answers, mut most) = (0, 0, 0);
+    for _ in 0..50 {
+        let goal = Goal::reached_in_full(&chain, &chain.random_config(&mut rng));
+        let start = s.start_for(&goal);
+        let sols = s.solve_many(&goal, &start, 8, SEP).unwrap();
+        if sols[0].status != Status::Solved {
+            continue;
+        }
+        solved += 1;
+        for sol in &sols {
+            assert_eq!(sol.status, Status::Solved);
+            let (pe, oe) = goal.errors(&chain.fk(&sol.q));
+            assert!(pe <= 1e-6 && oe <= 1e-6, "{pe} {oe}");
+            assert!(chain.within_limits(&sol.q, 1e-9));
+        }
+        answers += sols.len();
+        most = most.max(sols.len());
+    }
+    let mean = answers as f64 / solved as f64;
+    eprintln!(
+        "iiwa14: {solved} of 50 solved in one attempt, {mean:.2} answers each, at most {most}"
+    );
+    assert!(solved >= 40, "{solved}");
+    assert!(
+        mean >= 3.0 && most >= 5,
+        "{mean} answers a goal, at most {most}"
+    );
+}
+
 #[test]
 fn a_rejecting_validity_check_makes_the_search_go_on_and_is_counted() {
     let chain = Chain::planar(3);

@@ -897,6 +897,11 @@ fn flippable_joints_of_the_project_arms() {
     assert_eq!(common::ur10().flippable(), vec![2]);
     assert_eq!(common::iiwa14().flippable(), vec![5]);
     assert_eq!(common::panda().flippable(), vec![1]);
+    // Within 1 % of the reach the iiwa's shoulder and elbow flip too; the
+    // others' offset joints stay out.
+    assert_eq!(common::iiwa14().flippable_within(0.01), vec![1, 3, 5]);
+    assert_eq!(common::ur10().flippable_within(0.01), vec![2]);
+    assert_eq!(common::panda().flippable_within(0.01), vec![1]);
 }
 
 #[test]

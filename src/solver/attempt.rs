@@ -321,15 +321,25 @@ impl Solver {
             (1..=flips.len()).flat_map(|k| (1..all).filter(move |m| m.count_ones() as usize == k));
         for mask in masks {
             self.q.clone_from(&self.q_flip);
-            let mut exact = true;
+            let (mut exact, mut inexact) = (true, false);
             for (bit, &j) in flips.iter().enumerate() {
                 if mask >> bit & 1 == 1 {
-                    exact &= setup.chain.flip(&mut self.q, j, &mut self.frames);
+                    let near = setup.inexact_flips.contains(&j);
+                    exact &= setup.chain.flip(&mut self.q, j, &mut self.frames) || near;
+                    inexact |= near;
                 }
+            }
+            // A flip off by a little is the start of a probe to the branch.
+            let mut polish = a.polish;
+            if exact && inexact {
+                self.clamp(&setup.chain);
+                let p = self.probe(setup, goal);
+                exact = p.converged;
+                polish = Some(p);
             }
             // Limits first: they cost no parry query.
             if exact && self.within_limits(&setup.chain) {
-                let f = self.verify(setup, goal, a.report, a.residual, a.polish);
+                let f = self.verify(setup, goal, a.report, a.residual, polish);
                 if take(self, f) {
                     return Some(f);
                 }

@@ -174,6 +174,11 @@ pub struct Tuning {
     /// [`Chain::flip`](crate::Chain::flip)), on chains with at most three
     /// flippable joints. Default on.
     pub flips: bool,
+    /// Flips off by at most this fraction of the reach
+    /// ([`Chain::flippable_within`](crate::Chain::flippable_within)) are
+    /// tried too, each followed by a probe back onto the goal; 0: exact
+    /// flips only. Default 0.01.
+    pub flip_tolerance: f64,
     /// Turn about the first joint's axis, from the start's tip to the goal,
     /// beyond which an attempt follows the goal path, radians (0: wherever
     /// the tip turns). Default π/4.
@@ -202,12 +207,16 @@ pub struct Tuning {
     pub imprecise_attempts: usize,
     /// With [`Prefer::Nearest`], the valid answers collected (from a polish
     /// from the reference, the attempts [`Prefer::Fast`] makes, then the
-    /// pool's entries nearest the reference; each answer's exact flips
-    /// count) before the nearest of them is returned. Default 3.
+    /// pool's entries nearest the reference; each answer's flips count)
+    /// before the nearest of them is returned. Default 3.
     pub nearest_answers: usize,
     /// With [`Prefer::Nearest`], most polishes spent sliding each answer of a
     /// redundant chain towards the reference. Default 8.
     pub nearest_slide_steps: usize,
+    /// With [`Prefer::Nearest`], an answer is slid only where its travel is
+    /// at most this multiple of the least travel of the answers kept before
+    /// it (the first always is; a large number: every one). Default 1.5.
+    pub nearest_slide_within: f64,
     /// Most random draws spent filling the start pool. Default 20,000.
     pub start_pool_draws: usize,
 }
@@ -231,6 +240,7 @@ impl Default for Tuning {
             attempt_iterations_among_obstacles: 0,
             stall_polish_within: 0.01,
             flips: true,
+            flip_tolerance: 0.01,
             continuation_gate: std::f64::consts::FRAC_PI_4,
             continuation_stages: 8,
             continuation_step: 0.2,
@@ -241,6 +251,7 @@ impl Default for Tuning {
             imprecise_attempts: 0,
             nearest_answers: 3,
             nearest_slide_steps: 8,
+            nearest_slide_within: 1.5,
             start_pool_draws: 20_000,
         }
     }
@@ -297,6 +308,8 @@ impl Tuning {
         positive("tuning.continuation_turn", self.continuation_turn)?;
         non_negative("tuning.continuation_tolerance", self.continuation_tolerance)?;
         non_negative("tuning.limit_tolerance", self.limit_tolerance)?;
+        non_negative("tuning.flip_tolerance", self.flip_tolerance)?;
+        non_negative("tuning.nearest_slide_within", self.nearest_slide_within)?;
         at_least_one("tuning.nearest_answers", self.nearest_answers)
     }
 }

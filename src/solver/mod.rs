@@ -67,10 +67,13 @@ pub(crate) struct Setup {
     /// Metres per radian of orientation error when starts are ranked by how
     /// close their tip comes to a goal: `0.3 · reach / π`.
     closeness_weight: f64,
-    /// The joints [`Chain::flip`] flips exactly (none where there are more
-    /// than [`MAX_FLIPS`]): their flips are tried on an answer in collision
-    /// and offered by [`Solver::solve_many`].
+    /// The joints [`Chain::flip`] flips exactly or within
+    /// [`Tuning::flip_tolerance`] (none where there are more than
+    /// [`MAX_FLIPS`]): their flips are tried on an answer in collision and
+    /// offered by [`Solver::solve_many`] and `nearest`.
     flippable: Vec<usize>,
+    /// Those of `flippable` that are not exact: a probe follows their flip.
+    inexact_flips: Vec<usize>,
     /// Whether an answer in collision gets its flips tried (with collision
     /// checks and [`Tuning::flips`]).
     flip_collisions: bool,
@@ -84,7 +87,8 @@ struct Found {
     answers: Vec<(Attempt, Vec<f64>)>,
     turns: Vec<(Attempt, Vec<f64>)>,
     /// Each answer is kept at the turns of its angles nearest the reference
-    /// (`nearest`, one answer; [`Solver::solve_many`] keeps turns apart).
+    /// (`nearest`, one answer; [`Solver::solve_many`] keeps turns apart),
+    /// and slid only within [`Tuning::nearest_slide_within`].
     nearest_turns: bool,
 }
 
@@ -246,10 +250,16 @@ impl Solver {
             Vec::new()
         };
         let polisher = Polisher::new(&chain);
-        let mut flippable = chain.flippable();
+        let mut flippable = chain.flippable_within(tuning.flip_tolerance.max(1e-9));
         if flippable.len() > MAX_FLIPS {
             flippable.clear();
         }
+        let exact = chain.flippable();
+        let inexact_flips = flippable
+            .iter()
+            .copied()
+            .filter(|j| !exact.contains(j))
+            .collect();
         let flip_collisions = tuning.flips && collision.is_some();
         let mut graph_settings = tuning.graph.clone();
         graph_settings.margin += config.margin;
@@ -263,6 +273,7 @@ impl Solver {
             pool: OnceLock::new(),
             closeness_weight: 0.3 * chain.reach() / std::f64::consts::PI,
             flippable,
+            inexact_flips,
             flip_collisions,
             chain,
             config,
@@ -786,7 +797,20 @@ impl Solver {
             if found.nearest_turns {
                 self.nearest_turns(&setup.chain, reference);
             }
-            a = self.slide(setup, goal, a, reference);
+            // `nearest` slides only an answer that may become the one
+            // returned: sliding shortens the travel along one branch.
+            let within = setup.config.tuning.nearest_slide_within;
+            let may_win = !found.nearest_turns || {
+                let least = found
+                    .answers
+                    .iter()
+                    .map(|(_, q)| self.distance(q, reference))
+                    .fold(f64::INFINITY, f64::min);
+                self.distance(&self.q, reference) <= within * least
+            };
+            if may_win {
+                a = self.slide(setup, goal, a, reference);
+            }
         }
         let sep = separation.max(1e-9);
         let all = found.answers.iter().chain(&found.turns);
