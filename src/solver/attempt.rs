@@ -41,24 +41,37 @@ impl Attempt {
     }
 }
 
+/// How many trust-region iterations an attempt may spend on its goal
+/// (after its goal path) where another start follows
+/// ([`Tuning::attempt_iterations`](super::Tuning::attempt_iterations)).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) enum Cap {
+    /// Not capped: a lone attempt, a path's step.
+    Off,
+    /// The attempt's number in the restart loop (from 1): the cap doubles
+    /// with each.
+    Attempt(usize),
+    /// An attempt that looks for more answers of a chain with isolated
+    /// solutions ([`Solver::solve_many`](super::Solver::solve_many)): the
+    /// first attempt's cap in one run, its end judged by a probe (the full
+    /// polish only where that comes near the goal).
+    Explore,
+}
+
 impl Solver {
     /// One attempt from `self.q`: the Riemannian solve, recovery, polish and
     /// verification, the answer left in `self.q`. With polish on, the solve
     /// runs in chunks of `polish_probe` iterations and hands over as soon as
     /// the recovered angles polish to a precise, verified answer. `path`:
-    /// whether the solve may follow a goal path first. `index`: the
-    /// attempt's number in the restart loop (from 1; 1 for the attempts
-    /// that look for more answers), which caps its iterations where another
-    /// start follows
-    /// ([`Tuning::attempt_iterations`](super::Tuning::attempt_iterations));
-    /// `None`: not capped.
+    /// whether the solve may follow a goal path first. `cap`: how many
+    /// iterations it may spend where another start follows.
     pub(super) fn attempt(
         &mut self,
         setup: &Setup,
         goal: &Goal,
         obstacles: bool,
         path: bool,
-        index: Option<usize>,
+        cap: Cap,
     ) -> (Attempt, Report) {
         let chain = &setup.chain;
         let kind = GoalKind::of(goal);
@@ -85,7 +98,7 @@ impl Solver {
         }
         let mut budget = tr.max_iterations;
         let t = &self.setup.config.tuning;
-        let (probe, stall_ratio, cap) = if setup.obstacles.is_empty() {
+        let (probe, stall_ratio, iterations) = if setup.obstacles.is_empty() {
             (t.polish_probe, t.stall_ratio, t.attempt_iterations)
         } else {
             (
@@ -94,7 +107,12 @@ impl Solver {
                 t.attempt_iterations_among_obstacles,
             )
         };
-        let chunk = if polish && probe > 0 { probe } else { budget };
+        let explore = cap == Cap::Explore && iterations > 0;
+        let chunk = match (polish && probe > 0, explore) {
+            (false, _) => budget,
+            (true, false) => probe,
+            (true, true) => iterations.max(probe),
+        };
         let more_attempts = self.options.max_attempts > 1;
         let give_up = more_attempts && !redundant(chain, goal);
         let mut total: Option<Report> = None;
@@ -107,8 +125,13 @@ impl Solver {
         // within a few iterations on its goal rarely does: the next start
         // costs less. The cap doubles with each attempt, so that a goal that
         // needs a long solve still gets one (past 2²⁰ the budget binds).
-        if let Some(k) = index.filter(|_| chunk < budget && more_attempts && cap > 0) {
-            let cap = cap.saturating_mul(1 << k.saturating_sub(1).min(20));
+        let index = match cap {
+            Cap::Off => None,
+            Cap::Attempt(k) => Some(k),
+            Cap::Explore => Some(1),
+        };
+        if let Some(k) = index.filter(|_| chunk < budget && more_attempts && iterations > 0) {
+            let cap = iterations.saturating_mul(1 << k.saturating_sub(1).min(20));
             budget = budget.min(total.map_or(0, |t| t.iterations) + cap);
         }
         loop {
@@ -176,7 +199,9 @@ impl Solver {
             // follows: a probe judges it, and the full polish runs only where
             // the probe comes near the goal (see `Settings::stall_ratio`).
             let near = self.setup.config.tuning.stall_polish_within;
-            let polished = polish.then(|| match stalled.then(|| self.probe(setup, goal)) {
+            // So is an exploring attempt at its cap.
+            let judge = stalled || explore && sum.iterations >= budget;
+            let polished = polish.then(|| match judge.then(|| self.probe(setup, goal)) {
                 Some(p) if p.converged || p.position_error > near || p.orientation_error > near => {
                     p
                 }

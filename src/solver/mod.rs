@@ -46,7 +46,7 @@ use crate::polish::Polisher;
 use crate::riemannian::Workspace;
 use crate::robot::{Chain, ChainKind, Limits, nearest_turn};
 
-use attempt::Attempt;
+use attempt::{Attempt, Cap};
 use starts::Pool;
 
 /// What a solver builds once and its clones share: the chain with its
@@ -673,10 +673,15 @@ impl Solver {
             // A warm start's previous answer is near the goal: no path.
             let path = !(warm && attempts == 1);
             // Once the search holds the answer `fast` returns, further
-            // attempts explore for more (several answers, `nearest`): each
-            // gets the first attempt's iteration cap, not a doubled one.
-            let index = if fast_found { 1 } else { attempts };
-            let (a, report) = self.attempt(&setup, goal, with_obstacles, path, Some(index));
+            // attempts look for more (several answers, `nearest`): each gets
+            // the first attempt's iteration cap, not a doubled one; for
+            // several answers of a chain with isolated solutions, in one run.
+            let cap = match (fast_found, many.is_some() && !redundant(chain, goal)) {
+                (false, _) => Cap::Attempt(attempts),
+                (true, false) => Cap::Attempt(1),
+                (true, true) => Cap::Explore,
+            };
+            let (a, report) = self.attempt(&setup, goal, with_obstacles, path, cap);
             iterations += report.iterations;
             inner += report.inner_iterations;
             let k = if setup.obstacles.is_empty() {

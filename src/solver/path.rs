@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 use nalgebra::Isometry3;
 use serde::Serialize;
 
-use super::{Attempt, Options, Prefer, Setup, Solver, Status};
+use super::{Attempt, Cap, Options, Prefer, Setup, Solver, Status};
 use crate::collision::{Clearance, Sweep};
 use crate::error::{Error, Result};
 use crate::goal::{Goal, GoalKind};
@@ -659,7 +659,7 @@ impl Solver {
             }
             self.q.copy_from_slice(q_from);
             self.clamp(chain);
-            (a, _) = self.attempt(setup, &goal, false, false, None);
+            (a, _) = self.attempt(setup, &goal, false, false, Cap::Off);
         }
         if !a.failures.none() {
             if let Some(joint) = limit {
