@@ -11,7 +11,7 @@
 //!
 //! `EDMIK_FUZZ_CASES` sets the number of in-process cases (default 2000),
 //! `EDMIK_FUZZ_CLI_CASES` the number of command-line cases (default 150),
-//! `EDMIK_FUZZ_SEED` the seed (default 1). The long run of `docs/hardening.md`:
+//! `EDMIK_FUZZ_SEED` the seed (default 1). The long run of `docs/limits.md`:
 //! `EDMIK_FUZZ_CASES=100000 EDMIK_FUZZ_CLI_CASES=5000 cargo test --release
 //! --test fuzz -- --nocapture`.
 
