@@ -159,8 +159,10 @@ pub struct Tuning {
     /// path) before the next start gets the budget; each further attempt
     /// may spend twice as many as the one before, until the search has a
     /// valid answer: the attempts that look for more (several answers,
-    /// `nearest`) get this cap each (0: no cap; why 4 and why not doubled
-    /// there: docs/method.md, "Capped attempts"). Default 4.
+    /// `nearest`) get this cap each, and for several answers of a chain
+    /// with isolated solutions spend it in one run, judged by one probe
+    /// (0: no cap; why 4, and why so for those: docs/method.md, "Capped
+    /// attempts"). Default 4.
     pub attempt_iterations: usize,
     /// `attempt_iterations` among obstacles, where an attempt's later
     /// iterations steer the points around them. Default 0 (no cap).
