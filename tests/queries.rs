@@ -410,11 +410,7 @@ fn solve_many_gives_each_attempt_after_the_first_answer_the_first_attempts_cap()
 #[test]
 fn one_iiwa14_attempt_gives_the_branches_of_its_inexact_shoulder_and_elbow_flips() {
     let chain = common::iiwa14();
-    let options = Options {
-        max_attempts: 1,
-        ..Options::default()
-    };
-    let mut s = solver(&chain, options);
+    let mut s = solver(&chain, common::attempts(1));
     let mut rng = common::rng(46);
     let (mut solved, mut answers, mut most) = (0, 0, 0);
     for _ in 0..50 {

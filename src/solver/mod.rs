@@ -86,10 +86,10 @@ pub(crate) struct Setup {
 struct Found {
     answers: Vec<(Attempt, Vec<f64>)>,
     turns: Vec<(Attempt, Vec<f64>)>,
-    /// Each answer is kept at the turns of its angles nearest the reference
-    /// (`nearest`, one answer; [`Solver::solve_many`] keeps turns apart),
-    /// and slid only within [`Tuning::nearest_slide_within`].
-    nearest_turns: bool,
+    /// One answer by [`Prefer::Nearest`]: each is kept at the turns of its
+    /// angles nearest the reference ([`Solver::solve_many`] keeps turns
+    /// apart), and slid only within [`Tuning::nearest_slide_within`].
+    nearest: bool,
 }
 
 /// Which graph an attempt uses: the solver's shared one, or one built for
@@ -586,7 +586,7 @@ impl Solver {
         let mut best: Option<(Attempt, Vec<f64>)> = None;
         let nearest = prefer == Prefer::Nearest && many.is_none();
         let mut found = Found {
-            nearest_turns: nearest,
+            nearest,
             ..Found::default()
         };
         // Pool entries used so far, and (several answers) the starts tried.
@@ -615,6 +615,7 @@ impl Solver {
         // Whether `nearest` has the answer `fast` returns: it makes at least
         // the attempts `fast` makes.
         let mut fast_found = warm_win;
+        let redundant_goal = redundant(chain, goal);
         while (found.answers.len() < wanted || (nearest && !fast_found))
             && attempts < self.options.max_attempts
         {
@@ -668,15 +669,14 @@ impl Solver {
             // first (cheap, and polish keeps the exact clearances), then the
             // one with the obstacle bounds, which steers the points around
             // obstacles.
-            let with_obstacles =
-                attempts % 2 == 0 && !setup.spheres.is_empty() && redundant(chain, goal);
+            let with_obstacles = attempts % 2 == 0 && !setup.spheres.is_empty() && redundant_goal;
             // A warm start's previous answer is near the goal: no path.
             let path = !(warm && attempts == 1);
             // Once the search holds the answer `fast` returns, further
             // attempts look for more (several answers, `nearest`): each gets
             // the first attempt's iteration cap, not a doubled one; for
             // several answers of a chain with isolated solutions, in one run.
-            let cap = match (fast_found, many.is_some() && !redundant(chain, goal)) {
+            let cap = match (fast_found, many.is_some() && !redundant_goal) {
                 (false, _) => Cap::Attempt(attempts),
                 (true, false) => Cap::Attempt(1),
                 (true, true) => Cap::Explore,
@@ -799,13 +799,13 @@ impl Solver {
     ) {
         let mut a = *a;
         if self.options.prefer == Prefer::Nearest {
-            if found.nearest_turns {
+            if found.nearest {
                 self.nearest_turns(&setup.chain, reference);
             }
             // `nearest` slides only an answer that may become the one
             // returned: sliding shortens the travel along one branch.
             let within = setup.config.tuning.nearest_slide_within;
-            let may_win = !found.nearest_turns || {
+            let may_win = !found.nearest || {
                 let least = found
                     .answers
                     .iter()
