@@ -519,3 +519,48 @@ fn a_goal_just_beyond_the_limits_is_approximate_never_solved() {
     assert_eq!(loose.status, Status::Solved);
     assert!(loose.position_error <= 0.01 && loose.orientation_error <= 0.01);
 }
+
+#[test]
+fn ur10_probes_with_the_wider_step_need_fewer_iterations() {
+    // A probe far from the answer walks at its trust radius: on a chain with
+    // isolated solutions, `Tuning::probe_trust_radius` (wider than polish's)
+    // hands over sooner. One attempt from the zero configuration each, as
+    // in the paper's protocol.
+    let chain = common::ur10();
+    let work = |probe_trust_radius: f64| {
+        let mut config = Config::default();
+        config.tuning.probe_trust_radius = probe_trust_radius;
+        let mut solver = common::solver(chain.clone(), config, common::attempts(1));
+        let mut rng = common::rng(21);
+        let zero = vec![0.0; chain.dof()];
+        let (mut iterations, mut solved) = (0, 0);
+        for _ in 0..300 {
+            let goal = goal_of(&chain, &chain.random_config(&mut rng));
+            let sol = solver.solve_from(&goal, &zero).unwrap();
+            if sol.status == Status::Solved {
+                verify(&chain, &goal, &sol.q).unwrap();
+                solved += 1;
+            }
+            iterations += sol.iterations;
+        }
+        (iterations, solved)
+    };
+    let narrow = Config::default().tuning.polish.trust_radius;
+    let wide = Config::default().tuning.probe_trust_radius;
+    assert!(wide > narrow);
+    let ((wide_iterations, wide_solved), (narrow_iterations, narrow_solved)) =
+        (work(wide), work(narrow));
+    eprintln!(
+        "ur10, 300 goals, one attempt from zero: probe trust radius {wide}: \
+         {wide_iterations} iterations, {wide_solved} solved; {narrow}: {narrow_iterations}, \
+         {narrow_solved}"
+    );
+    assert!(
+        3 * wide_iterations < 2 * narrow_iterations,
+        "{wide_iterations} vs {narrow_iterations}"
+    );
+    assert!(
+        wide_solved >= narrow_solved,
+        "{wide_solved} vs {narrow_solved}"
+    );
+}

@@ -382,6 +382,9 @@ impl Solver {
         let mut ps = self.setup.config.tuning.polish.clone();
         ps.qp = crate::polish::QpMode::Never;
         ps.max_steps = self.setup.config.tuning.polish_probe_steps;
+        if !redundant(&setup.chain, goal) && !self.local_probes {
+            ps.trust_radius = self.setup.config.tuning.probe_trust_radius;
+        }
         self.polish_with(setup, goal, ps, false)
     }
 

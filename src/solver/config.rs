@@ -147,6 +147,12 @@ pub struct Tuning {
     /// Most closed-form steps of a probe (no QP). Default 25 (measured
     /// against 6–40 in docs/profile.md).
     pub polish_probe_steps: usize,
+    /// Largest step of a probe on each joint (radians, the box trust region
+    /// of [`PolishSettings::trust_radius`]) where the chain's solutions for
+    /// the goal are isolated; a redundant chain's probes keep `polish`'s.
+    /// Probes far from an answer walk at this step. Default 0.5 (against
+    /// 0.2–1.6 in docs/profile.md).
+    pub probe_trust_radius: f64,
     /// With probes and more than one attempt, an attempt in free space stops
     /// when `stall_window` iterations leave its cost above this fraction of
     /// what it was (a local minimum; the next start gets the budget).
@@ -235,6 +241,7 @@ impl Default for Tuning {
             polish_probe: 1,
             polish_probe_among_obstacles: 2,
             polish_probe_steps: 25,
+            probe_trust_radius: 0.5,
             stall_ratio: 0.8,
             stall_ratio_among_obstacles: 0.75,
             stall_window: 3,
@@ -295,6 +302,7 @@ impl Tuning {
         positive("tuning.polish.trust_radius", p.trust_radius)?;
         non_negative("tuning.polish.influence", p.influence)?;
         non_negative("tuning.polish.stall_progress", p.stall_progress)?;
+        positive("tuning.probe_trust_radius", self.probe_trust_radius)?;
         positive("tuning.cover_radius", self.cover_radius)?;
         at_least_one("tuning.max_cover_balls", self.max_cover_balls)?;
         non_negative("tuning.polish_handoff", self.polish_handoff)?;
@@ -691,6 +699,14 @@ mod tests {
                 .unwrap_err()
                 .to_string()
                 .contains("tuning.stall_ratio")
+        );
+        let mut c = Config::default();
+        c.tuning.probe_trust_radius = 0.0;
+        assert!(
+            c.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("tuning.probe_trust_radius")
         );
         let o = Options {
             max_attempts: 0,

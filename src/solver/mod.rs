@@ -192,6 +192,10 @@ pub struct Solver {
     validity: Option<Validity>,
     /// Answers the validity check rejected in the current solve.
     rejections: usize,
+    /// Whether probes keep polish's trust radius (see
+    /// [`Tuning::probe_trust_radius`]): `nearest`'s attempts once it holds
+    /// the answer `fast` returns.
+    local_probes: bool,
 }
 
 /// A planner's own check of a candidate configuration (its self-collision
@@ -298,6 +302,7 @@ impl Solver {
             window_graphs: Vec::new(),
             validity: None,
             rejections: 0,
+            local_probes: false,
         })
     }
 
@@ -582,6 +587,7 @@ impl Solver {
             (None, Prefer::Clearance) => (usize::MAX, 0.0),
         };
         self.rejections = 0;
+        self.local_probes = false;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut best: Option<(Attempt, Vec<f64>)> = None;
         let nearest = prefer == Prefer::Nearest && many.is_none();
@@ -706,6 +712,7 @@ impl Solver {
                     pool_next = 0;
                 }
                 fast_found = true;
+                self.local_probes = nearest;
                 self.keep(&setup, goal, &a, &reference, separation, &mut found);
                 if many.is_some() || nearest {
                     self.keep_flips(&setup, goal, &a, &reference, separation, &mut found);
