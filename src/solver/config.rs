@@ -682,51 +682,28 @@ mod tests {
 
     #[test]
     fn bad_values_name_their_field() {
+        let config = |c: Config| c.validate().unwrap_err().to_string();
+        let options = |o: Options| o.validate().unwrap_err().to_string();
         let c = Config {
             margin: f64::NAN,
             ..Config::default()
         };
-        assert!(
-            c.validate()
-                .unwrap_err()
-                .to_string()
-                .contains("config.margin")
-        );
+        assert!(config(c).contains("config.margin"));
         let mut c = Config::default();
         c.tuning.stall_ratio = 1.5;
-        assert!(
-            c.validate()
-                .unwrap_err()
-                .to_string()
-                .contains("tuning.stall_ratio")
-        );
+        assert!(config(c).contains("tuning.stall_ratio"));
         let mut c = Config::default();
         c.tuning.probe_trust_radius = 0.0;
-        assert!(
-            c.validate()
-                .unwrap_err()
-                .to_string()
-                .contains("tuning.probe_trust_radius")
-        );
+        assert!(config(c).contains("tuning.probe_trust_radius"));
         let o = Options {
             max_attempts: 0,
             ..Options::default()
         };
-        assert!(
-            o.validate()
-                .unwrap_err()
-                .to_string()
-                .contains("options.max_attempts")
-        );
+        assert!(options(o).contains("options.max_attempts"));
         let o = Options {
             tolerance: Tolerance::new(-1.0, 0.1),
             ..Options::default()
         };
-        assert!(
-            o.validate()
-                .unwrap_err()
-                .to_string()
-                .contains("options.tolerance.position")
-        );
+        assert!(options(o).contains("options.tolerance.position"));
     }
 }
