@@ -375,7 +375,9 @@ impl Solver {
     }
 
     /// A cheap polish of `self.q`: the closed-form steps only, at most
-    /// `polish_probe_steps` of them, without contact constraints (parry judges
+    /// `polish_probe_steps` of them, each up to `probe_trust_radius` a joint
+    /// where the solutions are isolated and the search is not held local
+    /// (`local_probes`), without contact constraints (parry judges
     /// the answer; against probes with them: 10 % less work on the Panda and
     /// iiwa14 scenes, as many or fewer attempts).
     pub(super) fn probe(&mut self, setup: &Setup, goal: &Goal) -> PolishReport {

@@ -149,9 +149,10 @@ pub struct Tuning {
     pub polish_probe_steps: usize,
     /// Largest step of a probe on each joint (radians, the box trust region
     /// of [`PolishSettings::trust_radius`]) where the chain's solutions for
-    /// the goal are isolated; a redundant chain's probes keep `polish`'s.
-    /// Probes far from an answer walk at this step. Default 0.5 (against
-    /// 0.2–1.6 in docs/profile.md).
+    /// the goal are isolated; a redundant chain's probes keep `polish`'s, as
+    /// do those of [`Prefer::Nearest`]'s attempts once it holds the answer
+    /// [`Prefer::Fast`] returns. Probes far from an answer walk at this
+    /// step. Default 0.5 (against 0.2–1.6 in docs/profile.md).
     pub probe_trust_radius: f64,
     /// With probes and more than one attempt, an attempt in free space stops
     /// when `stall_window` iterations leave its cost above this fraction of
