@@ -587,7 +587,6 @@ impl Solver {
             (None, Prefer::Clearance) => (usize::MAX, 0.0),
         };
         self.rejections = 0;
-        self.local_probes = false;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut best: Option<(Attempt, Vec<f64>)> = None;
         let nearest = prefer == Prefer::Nearest && many.is_none();
@@ -726,6 +725,9 @@ impl Solver {
                 break;
             }
         }
+        // Later calls that probe outside a search (a path's steps) do not
+        // depend on how this one ended.
+        self.local_probes = false;
         let time = t0.elapsed();
         let stats = |s: &mut Solution| {
             s.attempts = attempts;
