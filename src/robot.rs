@@ -876,7 +876,12 @@ impl Chain {
     /// [`Chain::flip`], returning how far the bodies beyond joint `j + 1`
     /// ended from where they were, as a fraction of the reach (0 for an
     /// exact flip); `None`, with `q` unchanged, where `j` has no flip.
-    fn flip_off(&self, q: &mut [f64], j: usize, frames: &mut [Isometry3<f64>]) -> Option<f64> {
+    pub(crate) fn flip_off(
+        &self,
+        q: &mut [f64],
+        j: usize,
+        frames: &mut [Isometry3<f64>],
+    ) -> Option<f64> {
         if j == 0 || j + 1 >= self.dof() {
             return None;
         }
@@ -923,6 +928,87 @@ impl Chain {
             .map(|(p, o)| (p - o).norm())
             .fold(0.0, f64::max);
         Some(moved / len)
+    }
+
+    /// Mirrors `q` in place, as nearly as the joints allow, through the plane
+    /// of the first joint's axis and the tip: the other shoulder of an arm,
+    /// reaching the tip's point over the other side of its base. Each joint
+    /// in turn, from the first, is turned so that the next joint's axis
+    /// comes closest to its mirror image; the last two so that the tip
+    /// frame returns to where it was. Each angle is then taken, of its
+    /// values whole turns apart, as the one within its limits nearest to
+    /// where it was. An arm's offsets do not mirror, so the tip ends near
+    /// its pose, not on it: the start of a short polish to the other
+    /// branch. `frames` is a buffer of one frame per body. Returns false,
+    /// with `q` unchanged, on a chain of fewer than three joints or where
+    /// the tip lies on the first axis.
+    ///
+    /// ```
+    /// use edmik::Chain;
+    /// let chain = Chain::from_urdf_file("scenes/robots/ur10.urdf", "world", "ee_link")?;
+    /// let mut frames = vec![Default::default(); 7];
+    /// let q0 = [0.4, -1.2, 1.5, -1.9, -1.5, 0.3];
+    /// let mut q = q0;
+    /// assert!(chain.mirror(&mut q, &mut frames));
+    /// // The base turned most of a half turn; the tip's point stays near.
+    /// assert!((q[0] - q0[0]).abs() > 2.0);
+    /// let (a, b) = (chain.fk(&q0), chain.fk(&q));
+    /// assert!((a.translation.vector - b.translation.vector).norm() < 0.5);
+    /// # Ok::<(), edmik::Error>(())
+    /// ```
+    pub fn mirror(&self, q: &mut [f64], frames: &mut [Isometry3<f64>]) -> bool {
+        let n = self.dof();
+        if n < 3 {
+            return false;
+        }
+        self.body_frames(q, frames);
+        let len = self.reach().max(1e-9);
+        let tip = self.tip_pose(frames);
+        let (a, u) = self.joint_axis(frames, 0);
+        let (b, v) = self.joint_axis(frames, n - 2);
+        let (c, w) = self.joint_axis(frames, n - 1);
+        // The wrist: the point of the last axis nearest the one before it.
+        let wrist = {
+            let (d, vw) = (b - c, v.dot(&w));
+            let den = 1.0 - vw * vw;
+            if den < 1e-9 {
+                c
+            } else {
+                c + w * ((w.dot(&d) - vw * v.dot(&d)) / den)
+            }
+        };
+        let Some(normal) = u.cross(&(wrist - a)).try_normalize(1e-9) else {
+            return false;
+        };
+        let mirror = |p: Point3<f64>| p - normal * (2.0 * normal.dot(&(p - a)));
+        let corners = |f: &Isometry3<f64>| {
+            [Vector3::zeros(), Vector3::x(), Vector3::y(), Vector3::z()]
+                .map(|e| f * Point3::from(e * len))
+        };
+        let tip_corners = corners(&tip);
+        // Where axes 1 to n − 2 go: two points of each, mirrored.
+        let inner = n - 2;
+        let images: Vec<[Point3<f64>; 2]> = (1..=inner)
+            .map(|k| {
+                let (c, w) = self.joint_axis(frames, k);
+                [mirror(c), mirror(c + w * len)]
+            })
+            .collect();
+        let old = q.to_vec();
+        for j in 0..n {
+            self.body_frames(q, frames);
+            let (b, v) = self.joint_axis(frames, j);
+            q[j] += if j < inner {
+                let (c, w) = self.joint_axis(frames, j + 1);
+                turn(b, v, &[c, c + w * len], &images[j])
+            } else {
+                turn(b, v, &corners(&self.tip_pose(frames)), &tip_corners)
+            };
+        }
+        for ((t, was), joint) in q.iter_mut().zip(old).zip(&self.joints) {
+            *t = nearest_turn(*t, was, joint.limits);
+        }
+        true
     }
 
     /// The joints that [`Chain::flip`] flips exactly wherever their

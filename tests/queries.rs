@@ -372,14 +372,18 @@ fn solve_many_finds_the_closed_form_branches_of_the_ur10() {
 /// first attempt's iteration cap (`Tuning::attempt_iterations`, 4), not a
 /// doubled one: on UR10 poses that `fast` solves in one attempt (the same
 /// first attempt), the call's iterations are that attempt's plus at most 4
-/// a later attempt.
+/// a later attempt. Without branch moves and the patience rule, so that
+/// the search runs many later attempts (all 50 on poses with fewer than 8
+/// branches); the iterations of the moves' probes are not counted.
 #[test]
 fn solve_many_gives_each_attempt_after_the_first_answer_the_first_attempts_cap() {
     let chain = common::ur10();
     let cap = Config::default().tuning.attempt_iterations;
     assert_eq!(cap, 4);
     let mut fast = solver(&chain, Options::default());
-    let mut many = solver(&chain, Options::default());
+    let mut config = Config::default();
+    (config.tuning.branch_moves, config.tuning.many_patience) = (false, 0);
+    let mut many = Solver::new(chain.clone(), config).unwrap();
     let mut rng = common::rng(45);
     let (mut poses, mut later) = (0, 0);
     while poses < 30 {

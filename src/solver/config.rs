@@ -188,6 +188,21 @@ pub struct Tuning {
     /// tried too, each followed by a probe back onto the goal; 0: exact
     /// flips only. Default 0.01.
     pub flip_tolerance: f64,
+    /// Where the chain's solutions for the goal are isolated,
+    /// [`Solver::solve_many`](super::Solver::solve_many) and
+    /// [`Prefer::Nearest`] look for an answer's other branches from the
+    /// answer itself: each flip beyond `flip_tolerance`
+    /// ([`Chain::flip`](crate::Chain::flip): a UR's wrist) and the
+    /// [mirror](crate::Chain::mirror) (an arm's other shoulder), each
+    /// followed by a probe back onto the goal, and so on from every new
+    /// answer they give; docs/queries.md, "Branch moves". Default on.
+    pub branch_moves: bool,
+    /// Where the chain's solutions for the goal are isolated,
+    /// [`Solver::solve_many`](super::Solver::solve_many) ends its search once
+    /// this many attempts in a row after its first answer have added none (a
+    /// pose with fewer branches than asked for; 0: every attempt of the
+    /// budget). Default 8.
+    pub many_patience: usize,
     /// Turn about the first joint's axis, from the start's tip to the goal,
     /// beyond which an attempt follows the goal path, radians (0: wherever
     /// the tip turns). Default π/4.
@@ -251,6 +266,8 @@ impl Default for Tuning {
             stall_polish_within: 0.01,
             flips: true,
             flip_tolerance: 0.01,
+            branch_moves: true,
+            many_patience: 8,
             continuation_gate: std::f64::consts::FRAC_PI_4,
             continuation_stages: 8,
             continuation_step: 0.2,

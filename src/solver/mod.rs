@@ -74,6 +74,12 @@ pub(crate) struct Setup {
     flippable: Vec<usize>,
     /// Those of `flippable` that are not exact: a probe follows their flip.
     inexact_flips: Vec<usize>,
+    /// Whether answers of isolated solutions get their branch moves tried
+    /// ([`Tuning::branch_moves`], on chains of three joints or more).
+    branch_moves: bool,
+    /// The joints whose flip is off by more than [`Tuning::flip_tolerance`]
+    /// (a UR's wrist): branch moves, each followed by a probe.
+    far_flips: Vec<usize>,
     /// Whether an answer in collision gets its flips tried (with collision
     /// checks and [`Tuning::flips`]).
     flip_collisions: bool,
@@ -102,6 +108,11 @@ enum GraphRef {
 /// Least wrapped joint-space distance (radians) of a pool start from every
 /// answer found, for [`Solver::solve_many`].
 const POOL_SPREAD: f64 = 1.0;
+
+/// Weighted joint distance (up to whole turns) within which two answers of
+/// a goal whose solutions are isolated lie on one branch: two probes onto
+/// one branch near a singularity end up to about 1e-3 apart.
+const SAME_BRANCH: f64 = 1e-2;
 
 /// Most flippable joints whose flips, alone and combined, are tried on an
 /// answer in collision.
@@ -254,7 +265,8 @@ impl Solver {
             Vec::new()
         };
         let polisher = Polisher::new(&chain);
-        let mut flippable = chain.flippable_within(tuning.flip_tolerance.max(1e-9));
+        let within = chain.flippable_within(tuning.flip_tolerance.max(1e-9));
+        let mut flippable = within.clone();
         if flippable.len() > MAX_FLIPS {
             flippable.clear();
         }
@@ -265,6 +277,12 @@ impl Solver {
             .filter(|j| !exact.contains(j))
             .collect();
         let flip_collisions = tuning.flips && collision.is_some();
+        let far_flips = if tuning.branch_moves {
+            let far = chain.flippable_within(f64::INFINITY);
+            far.into_iter().filter(|j| !within.contains(j)).collect()
+        } else {
+            Vec::new()
+        };
         let mut graph_settings = tuning.graph.clone();
         graph_settings.margin += config.margin;
         let setup = Setup {
@@ -278,6 +296,8 @@ impl Solver {
             closeness_weight: 0.3 * chain.reach() / std::f64::consts::PI,
             flippable,
             inexact_flips,
+            far_flips,
+            branch_moves: tuning.branch_moves && chain.dof() >= 3,
             flip_collisions,
             chain,
             config,
@@ -604,12 +624,21 @@ impl Solver {
         // Alike approximate attempts, and the pose error of the first of them.
         let mut imprecise = (0usize, f64::INFINITY);
         let mut warm_win = false;
+        let redundant_goal = redundant(chain, goal);
+        // Answers of isolated solutions reach their other branches by moves.
+        let isolated_moves = !redundant_goal && setup.branch_moves;
         // A warm start polishes from the previous answer first; `nearest`
         // from the reference (its answer, if valid, one of those compared).
         if (warm || nearest) && self.setup.config.polish {
             self.q
                 .copy_from_slice(if warm { start } else { reference.as_slice() });
-            let polish = self.polish(&setup, goal);
+            // Where the solutions are isolated, `nearest` probes from the
+            // reference: its branch moves reach the branches near it.
+            let polish = if nearest && !warm && isolated_moves {
+                self.probe(&setup, goal)
+            } else {
+                self.polish(&setup, goal)
+            };
             let a = self.verify(&setup, goal, None, 0.0, Some(polish));
             warm_win = a.failures.none() && warm;
             if a.failures.none() {
@@ -620,11 +649,20 @@ impl Solver {
         // Whether `nearest` has the answer `fast` returns: it makes at least
         // the attempts `fast` makes.
         let mut fast_found = warm_win;
-        let redundant_goal = redundant(chain, goal);
+        // Several answers of isolated solutions: attempts in a row since the
+        // last that added an answer.
+        let patience = match setup.config.tuning.many_patience {
+            p if p > 0 && many.is_some() && !redundant_goal => p,
+            _ => usize::MAX,
+        };
+        let mut fruitless = 0;
+        // `nearest` of isolated solutions compares the branches that the
+        // moves reach from its first answer.
+        let wanted = if nearest && isolated_moves { 1 } else { wanted };
         while (found.answers.len() < wanted || (nearest && !fast_found))
             && attempts < self.options.max_attempts
         {
-            if warm_win && wanted == 1 {
+            if (warm_win && wanted == 1) || fruitless >= patience {
                 break;
             }
             if attempts == 0 {
@@ -705,6 +743,7 @@ impl Solver {
                     (1, error)
                 };
             }
+            let had = found.answers.len();
             if a.failures.none() {
                 if nearest && !fast_found {
                     // The pool is ranked anew, by travel too.
@@ -712,10 +751,26 @@ impl Solver {
                 }
                 fast_found = true;
                 self.local_probes = nearest;
+                // An isolated answer found before (up to whole turns) has
+                // had its flips and branch moves tried.
+                let known = !redundant_goal && self.found_before(&found);
                 self.keep(&setup, goal, &a, &reference, separation, &mut found);
-                if many.is_some() || nearest {
+                if (many.is_some() || nearest) && !known {
                     self.keep_flips(&setup, goal, &a, &reference, separation, &mut found);
+                    if isolated_moves {
+                        let (limit, combined) = match many {
+                            Some(_) => (wanted, true),
+                            None => (usize::MAX, false),
+                        };
+                        let (r, sep) = (&reference, separation);
+                        self.keep_branches(&setup, goal, &a, r, sep, &mut found, limit, combined);
+                    }
                 }
+            }
+            if found.answers.len() > had {
+                fruitless = 0;
+            } else if !found.answers.is_empty() {
+                fruitless += 1;
             }
             if best.as_ref().is_none_or(|(b, _)| a.key() < b.key()) {
                 best = Some((a, self.q.clone()));
@@ -776,9 +831,7 @@ impl Solver {
                 c(&found[j].0).total_cmp(&c(&found[i].0))
             }),
         }
-        if many.is_none() {
-            order.truncate(1);
-        }
+        order.truncate(if many.is_some() { wanted } else { 1 });
         let mut out = Vec::with_capacity(order.len());
         for i in order {
             let (a, q) = &found[i];
@@ -902,6 +955,78 @@ impl Solver {
             false
         });
         self.q = answer;
+    }
+
+    /// Where the goal's solutions are isolated: [`Solver::keep`], with their
+    /// flips, for the answers that the branch moves
+    /// ([`Tuning::branch_moves`]) reach from the valid answer `a` in
+    /// `self.q` (which stays), and from each new answer they give, until
+    /// `found` holds `limit` answers. The moves: each far flip and the
+    /// mirror, and where `combined`, the mirror with each far flip (more
+    /// branches near a singularity, for more probes). The probes step as
+    /// wide as any search's.
+    #[allow(clippy::too_many_arguments)]
+    fn keep_branches(
+        &mut self,
+        setup: &Setup,
+        goal: &Goal,
+        a: &Attempt,
+        reference: &[f64],
+        separation: f64,
+        found: &mut Found,
+        limit: usize,
+        combined: bool,
+    ) {
+        let answer = self.q.clone();
+        let local = std::mem::replace(&mut self.local_probes, false);
+        let chain = &setup.chain;
+        let mut from = vec![answer.clone()];
+        let mut next = 0;
+        while next < from.len() && found.answers.len() < limit {
+            let q = from[next].clone();
+            next += 1;
+            // The moves' starts: each far flip, the mirror, and the mirror
+            // with each far flip.
+            let mut mirrored = q.clone();
+            let mirrored = chain
+                .mirror(&mut mirrored, &mut self.frames)
+                .then_some(mirrored);
+            let flips = || std::iter::once(None).chain(setup.far_flips.iter().copied().map(Some));
+            let starts = flips()
+                .skip(1)
+                .map(|j| (&q, j))
+                .chain(mirrored.iter().flat_map(|m| flips().map(move |j| (m, j))))
+                .filter(|&(b, j)| combined || j.is_none() || std::ptr::eq(b, &q));
+            for (base, flip) in starts {
+                if found.answers.len() >= limit {
+                    break;
+                }
+                self.q.clone_from(base);
+                if let Some(j) = flip {
+                    chain.flip_off(&mut self.q, j, &mut self.frames);
+                }
+                self.clamp(chain);
+                let p = self.probe(setup, goal);
+                if !p.converged || !self.within_limits(chain) || self.found_before(found) {
+                    continue;
+                }
+                let f = self.verify(setup, goal, a.report, a.residual, Some(p));
+                if f.failures.none() {
+                    self.keep(setup, goal, &f, reference, separation, found);
+                    from.push(self.q.clone());
+                    self.keep_flips(setup, goal, &f, reference, separation, found);
+                }
+            }
+        }
+        self.local_probes = local;
+        self.q = answer;
+    }
+
+    /// Whether `self.q` lies within [`SAME_BRANCH`] of an answer of `found`,
+    /// up to whole turns of its joints.
+    fn found_before(&self, found: &Found) -> bool {
+        let mut all = found.answers.iter().chain(&found.turns);
+        all.any(|(_, q)| self.wrapped_distance(q, &self.q) < SAME_BRANCH)
     }
 
     /// Takes each angle of `self.q`, of its values whole turns apart, as the
