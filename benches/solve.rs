@@ -223,9 +223,9 @@ fn warm_start(c: &mut Criterion) {
 }
 
 /// The planner queries: the UR10's eight branches of a pose
-/// (`solve_many(goal, 8, 0.05)`), and a Panda goal from another
-/// configuration, `fast` against `nearest` to the current one; 64 goals in
-/// turn each, the library's defaults otherwise.
+/// (`solve_many(goal, 8, 0.05)`), and a goal from another configuration,
+/// `fast` against `nearest` to the current one, on the Panda, the UR10 and
+/// the iiwa 14; 64 goals in turn each, the library's defaults otherwise.
 fn queries(c: &mut Criterion) {
     let ur10 = Chain::from_urdf_file("scenes/robots/ur10.urdf", "world", "ee_link").unwrap();
     let poses = goals(&ur10, 64, 12);
@@ -242,37 +242,41 @@ fn queries(c: &mut Criterion) {
             )
         })
     });
-    let panda = Chain::from_urdf_file("scenes/robots/panda.urdf", "panda_link0", "panda_link8")
-        .expect("bundled URDF");
-    let mut rng = ChaCha8Rng::seed_from_u64(21);
-    let cases: Vec<(Vec<f64>, Goal)> = (0..64)
-        .map(|_| {
-            let current = panda.random_config(&mut rng);
-            (
-                current,
-                Goal::reached_in_full(&panda, &panda.random_config(&mut rng)),
-            )
-        })
-        .collect();
-    for prefer in [Prefer::Fast, Prefer::Nearest] {
-        let mut solver = Solver::new(panda.clone(), Config::default()).expect("default config");
-        solver
-            .set_options(Options {
-                prefer,
-                ..Options::default()
+    for (name, file, base, tip) in [
+        ("panda", "panda.urdf", "panda_link0", "panda_link8"),
+        ("ur10", "ur10.urdf", "world", "ee_link"),
+        ("iiwa14", "iiwa14.urdf", "base_link", "tool0"),
+    ] {
+        let chain = Chain::from_urdf_file(format!("scenes/robots/{file}"), base, tip)
+            .expect("bundled URDF");
+        let mut rng = ChaCha8Rng::seed_from_u64(21);
+        let cases: Vec<(Vec<f64>, Goal)> = (0..64)
+            .map(|_| {
+                let current = chain.random_config(&mut rng);
+                let goal = Goal::reached_in_full(&chain, &chain.random_config(&mut rng));
+                (current, goal)
             })
-            .expect("valid options");
-        let mut i = 0;
-        c.bench_function(&format!("queries/panda {}", prefer.as_str()), |b| {
-            b.iter(|| {
-                i = (i + 1) % cases.len();
-                black_box(
-                    solver
-                        .solve_from(&cases[i].1, &cases[i].0)
-                        .expect("a start per joint"),
-                )
-            })
-        });
+            .collect();
+        for prefer in [Prefer::Fast, Prefer::Nearest] {
+            let mut solver = Solver::new(chain.clone(), Config::default()).expect("default config");
+            solver
+                .set_options(Options {
+                    prefer,
+                    ..Options::default()
+                })
+                .expect("valid options");
+            let mut i = 0;
+            c.bench_function(&format!("queries/{name} {}", prefer.as_str()), |b| {
+                b.iter(|| {
+                    i = (i + 1) % cases.len();
+                    black_box(
+                        solver
+                            .solve_from(&cases[i].1, &cases[i].0)
+                            .expect("a start per joint"),
+                    )
+                })
+            });
+        }
     }
 }
 

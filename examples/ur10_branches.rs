@@ -5,8 +5,10 @@
 //! solution). Prints the branches found, the attempts and the time a pose,
 //! split by poses with eight branches and the others.
 //!
-//! `cargo run --release --example ur10_branches [--poses N] [--seed S]`:
-//! default 100 poses, seed 44 (the test's). The work of the calls alone:
+//! `cargo run --release --example ur10_branches [--poses N] [--seed S]
+//! [--misses]`: default 100 poses, seed 44 (the test's); `--misses` prints
+//! each pose with a branch not found, its branches marked `+` (found) or
+//! `-`. The work of the calls alone:
 //! `valgrind --tool=callgrind --toggle-collect='edmik::solver::Solver::solve_many'
 //! target/release/examples/ur10_branches`.
 
@@ -37,6 +39,7 @@ fn main() -> edmik::Result<()> {
     };
     let poses = value("--poses", 100) as usize;
     let seed = value("--seed", 44);
+    let misses = args.iter().any(|a| a == "--misses");
     let chain = Chain::from_urdf_file("scenes/robots/ur10.urdf", "world", "ee_link")?;
     let mut solver = Solver::new(chain.clone(), Config::default())?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -50,13 +53,26 @@ fn main() -> edmik::Result<()> {
         let t = Instant::now();
         let sols = solver.solve_many(&goal, &start, 8, 0.05)?;
         let time = t.elapsed();
-        let found = branches
-            .iter()
-            .filter(|b| {
-                sols.iter()
-                    .any(|s| s.status == Status::Solved && ur::angle_distance(&s.q, b) < 1e-3)
-            })
-            .count();
+        let hit = |b: &Vec<f64>| {
+            sols.iter()
+                .any(|s| s.status == Status::Solved && ur::angle_distance(&s.q, b) < 1e-3)
+        };
+        let found = branches.iter().filter(|b| hit(b)).count();
+        if misses && found < branches.len() {
+            println!(
+                "pose {:?}: {found} of {} found",
+                pose.translation.vector.as_slice(),
+                branches.len()
+            );
+            for b in &branches {
+                let angles: Vec<String> = b.iter().map(|x| format!("{x:6.3}")).collect();
+                println!(
+                    "  {} [{}]",
+                    if hit(b) { '+' } else { '-' },
+                    angles.join(", ")
+                );
+            }
+        }
         let row = &mut rows[usize::from(branches.len() != 8)];
         row.0 += 1;
         row.1 += branches.len();

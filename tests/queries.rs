@@ -272,6 +272,54 @@ fn nearest_on_the_ur10_and_iiwa14_never_travels_farther_than_fast_and_takes_the_
     }
 }
 
+/// `nearest` on the UR10 against the exact least travel: the closed-form
+/// branches of `tests/common/ur.rs`, each angle at every turn within the
+/// limits. Its branch moves (the far wrist flip and the mirror) reach the
+/// branches that one attempt's answer and its elbow flip do not.
+#[test]
+fn nearest_on_the_ur10_comes_within_5_percent_of_the_closed_form_least_travel() {
+    let chain = common::ur10();
+    let mut rng = common::rng(21);
+    let mut nearest = nearest_solver(&chain);
+    let (mut sum_nearest, mut sum_least) = (0.0, 0.0);
+    for _ in 0..100 {
+        let current = chain.random_config(&mut rng);
+        let pose = chain.fk(&chain.random_config(&mut rng));
+        let n = nearest.solve_from(&Goal::Pose(pose), &current).unwrap();
+        assert_eq!(n.status, Status::Solved);
+        let travel = |q: &[f64]| {
+            q.iter()
+                .zip(&current)
+                .map(|(a, b)| (a - b).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
+        let least = ur::ur10_branches(&chain, &pose)
+            .iter()
+            .flat_map(|b| ur::within_limit_turns(&chain, b))
+            .map(|q| travel(&q))
+            .fold(f64::INFINITY, f64::min);
+        // Within the tolerance of the pose, a little below the exact least.
+        assert!(
+            n.travel >= least - 1e-3,
+            "{} below the least {least}",
+            n.travel
+        );
+        sum_nearest += n.travel;
+        sum_least += least;
+    }
+    eprintln!(
+        "ur10: mean travel nearest {:.4}, closed-form least {:.4} rad ({:+.1} %)",
+        sum_nearest / 100.0,
+        sum_least / 100.0,
+        100.0 * (sum_nearest / sum_least - 1.0)
+    );
+    assert!(
+        sum_nearest <= 1.05 * sum_least,
+        "nearest {sum_nearest} vs least {sum_least}"
+    );
+}
+
 #[test]
 fn consistency_limits_hold_in_every_answer() {
     let chain = common::panda();
@@ -366,6 +414,15 @@ fn solve_many_finds_the_closed_form_branches_of_the_ur10() {
         mean(false)
     );
     assert!(found as f64 >= 0.99 * total as f64, "{found} of {total}");
+    // The branch moves bring most of a pose's branches from one attempt's
+    // answer (12.3 attempts without them), and the patience rule ends the
+    // search on poses with fewer branches (all 50 attempts without it).
+    assert!(
+        mean(true) <= 3.0,
+        "{:.1} attempts for eight branches",
+        mean(true)
+    );
+    assert!(mean(false) <= 20.0, "{:.1} attempts for fewer", mean(false));
 }
 
 /// Once `solve_many` holds its first answer, each further attempt gets the
