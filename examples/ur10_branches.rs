@@ -6,9 +6,10 @@
 //! split by poses with eight branches and the others.
 //!
 //! `cargo run --release --example ur10_branches [--poses N] [--seed S]
-//! [--misses]`: default 100 poses, seed 44 (the test's); `--misses` prints
-//! each pose with a branch not found, its branches marked `+` (found) or
-//! `-`. The work of the calls alone:
+//! [--patience P] [--misses]`: default 100 poses, seed 44 (the test's),
+//! the default `Tuning::many_patience` (0: the whole budget); `--misses`
+//! prints each pose with a branch not found, its branches marked `+`
+//! (found) or `-`. The work of the calls alone:
 //! `valgrind --tool=callgrind --toggle-collect='edmik::solver::Solver::solve_many'
 //! target/release/examples/ur10_branches`.
 
@@ -41,7 +42,9 @@ fn main() -> edmik::Result<()> {
     let seed = value("--seed", 44);
     let misses = args.iter().any(|a| a == "--misses");
     let chain = Chain::from_urdf_file("scenes/robots/ur10.urdf", "world", "ee_link")?;
-    let mut solver = Solver::new(chain.clone(), Config::default())?;
+    let mut config = Config::default();
+    config.tuning.many_patience = value("--patience", config.tuning.many_patience as u64) as usize;
+    let mut solver = Solver::new(chain.clone(), config)?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     // (poses, branches, found, attempts, time) for eight-branch poses and others.
     let mut rows = [(0, 0, 0, 0, Duration::ZERO); 2];
