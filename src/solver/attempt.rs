@@ -201,6 +201,15 @@ impl Solver {
             let near = self.setup.config.tuning.stall_polish_within;
             // So is an exploring attempt at its cap.
             let judge = stalled || explore && sum.iterations >= budget;
+            // A stalled or capped attempt of isolated solutions may end at a
+            // local minimum beside the goal's branches: its recovered angles
+            // are the start of its branch moves (see `escape`).
+            let escape = polish
+                && (stalled || sum.iterations >= budget)
+                && self.setup.config.tuning.escape_moves
+                && chain.dof() >= 3
+                && !redundant(chain, goal);
+            let recovered = escape.then(|| self.q.clone());
             let polished = polish.then(|| match judge.then(|| self.probe(setup, goal)) {
                 Some(p) if p.converged || p.position_error > near || p.orientation_error > near => {
                     p
@@ -219,6 +228,11 @@ impl Solver {
             if early && !precise && !(a.failures.collision_only() && more_attempts) {
                 tr.cost_tolerance = strict;
                 continue;
+            }
+            if let Some(from) = recovered.filter(|_| a.failures.pose() > 0) {
+                if let Some(b) = self.escape(setup, goal, &from, sum, residual) {
+                    return (b, sum);
+                }
             }
             return (a, sum);
         }
@@ -311,6 +325,47 @@ impl Solver {
         }
         self.anchor_at(graph, chain, goal, false);
         total.expect("a path of at least two stages")
+    }
+
+    /// The way out of an attempt that ended off the goal where its
+    /// solutions are isolated ([`Tuning::escape_moves`]): from its
+    /// recovered angles `from`, each far flip and the
+    /// [mirror](crate::Chain::mirror) (the branch moves of
+    /// `Solver::keep_branches`), each followed by a probe; the first that
+    /// reaches a valid answer (with the flips of one in collision) is
+    /// returned, left in `self.q`. Else `None`, `self.q` unchanged.
+    fn escape(
+        &mut self,
+        setup: &Setup,
+        goal: &Goal,
+        from: &[f64],
+        sum: Report,
+        residual: f64,
+    ) -> Option<Attempt> {
+        let chain = &setup.chain;
+        let answer = self.q.clone();
+        let moves = setup.far_flips.iter().map(|&j| Some(j)).chain([None]);
+        for flip in moves {
+            self.q.copy_from_slice(from);
+            let moved = match flip {
+                Some(j) => chain.flip_off(&mut self.q, j, &mut self.frames).is_some(),
+                None => chain.mirror(&mut self.q, &mut self.frames),
+            };
+            if !moved {
+                continue;
+            }
+            self.clamp(chain);
+            let p = self.probe(setup, goal);
+            if p.converged {
+                let a = self.verify(setup, goal, Some(sum), residual, Some(p));
+                let a = self.flipped(setup, goal, a);
+                if a.failures.none() {
+                    return Some(a);
+                }
+            }
+        }
+        self.q = answer;
+        None
     }
 
     /// An answer `a` (in `self.q`) that reaches the goal but collides: the

@@ -197,6 +197,13 @@ pub struct Tuning {
     /// followed by a probe back onto the goal, and so on from every new
     /// answer they give; docs/queries.md, "Branch moves". Default on.
     pub branch_moves: bool,
+    /// Where the chain's solutions for the goal are isolated, an attempt
+    /// that stalls or reaches its cap off the goal tries the branch moves
+    /// of its recovered angles (each far flip and the mirror, each followed
+    /// by a probe) before the next start: most first attempts that end
+    /// beside the goal with a stretched elbow on a UR arm then solve
+    /// (docs/profile.md, "Why first attempts fail"). Default on.
+    pub escape_moves: bool,
     /// Where the chain's solutions for the goal are isolated,
     /// [`Solver::solve_many`](super::Solver::solve_many) ends its search once
     /// this many attempts in a row after its first answer have added none (a
@@ -267,6 +274,7 @@ impl Default for Tuning {
             flips: true,
             flip_tolerance: 0.01,
             branch_moves: true,
+            escape_moves: true,
             many_patience: 8,
             continuation_gate: std::f64::consts::FRAC_PI_4,
             continuation_stages: 8,

@@ -79,7 +79,7 @@ pub(crate) struct Setup {
     branch_moves: bool,
     /// The joints whose flip is off by more than [`Tuning::flip_tolerance`]
     /// (a UR's wrist): branch moves, each followed by a probe.
-    far_flips: Vec<usize>,
+    pub(super) far_flips: Vec<usize>,
     /// Whether an answer in collision gets its flips tried (with collision
     /// checks and [`Tuning::flips`]).
     flip_collisions: bool,
@@ -277,12 +277,8 @@ impl Solver {
             .filter(|j| !exact.contains(j))
             .collect();
         let flip_collisions = tuning.flips && collision.is_some();
-        let far_flips = if tuning.branch_moves {
-            let far = chain.flippable_within(f64::INFINITY);
-            far.into_iter().filter(|j| !within.contains(j)).collect()
-        } else {
-            Vec::new()
-        };
+        let far = chain.flippable_within(f64::INFINITY);
+        let far_flips = far.into_iter().filter(|j| !within.contains(j)).collect();
         let mut graph_settings = tuning.graph.clone();
         graph_settings.margin += config.margin;
         let setup = Setup {
