@@ -312,6 +312,9 @@ fn the_stall_ratio_among_obstacles_applies_there_only() {
     }];
     let mut eager = Config::default();
     eager.tuning.stall_ratio_among_obstacles = f64::MIN_POSITIVE;
+    // Without the escape moves, which would solve most stalled attempts
+    // and leave none that needs a second attempt to show the stalls.
+    eager.tuning.escape_moves = false;
     let t = &eager.tuning;
     let per_attempt = 2 * (t.stall_window + t.polish_probe_among_obstacles);
     let five = common::attempts(5);

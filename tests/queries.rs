@@ -425,6 +425,74 @@ fn solve_many_finds_the_closed_form_branches_of_the_ur10() {
     assert!(mean(false) <= 20.0, "{:.1} attempts for fewer", mean(false));
 }
 
+/// A separation wider than the distance between two branches: a move's
+/// answer within it of a kept one is not kept, and once made it a start of
+/// further moves, whose probes came back to it without end (seed-44 poses,
+/// separations 0.3 and 1).
+#[test]
+fn solve_many_with_a_separation_wider_than_some_branches_ends() {
+    let chain = common::ur10();
+    let mut s = solver(&chain, Options::default());
+    for sep in [0.3, 1.0] {
+        let mut rng = common::rng(44);
+        for _ in 0..30 {
+            let goal = Goal::Pose(chain.fk(&chain.random_config(&mut rng)));
+            let start = s.start_for(&goal);
+            let sols = s.solve_many(&goal, &start, 8, sep).unwrap();
+            assert!(sols.len() <= 8 && sols[0].attempts <= 50);
+            for (i, a) in sols.iter().enumerate() {
+                assert_eq!(a.status, Status::Solved);
+                for b in &sols[..i] {
+                    let d: f64 = a.q.iter().zip(&b.q).map(|(x, y)| (x - y).powi(2)).sum();
+                    assert!(
+                        d.sqrt() >= sep,
+                        "answers {} apart, separation {sep}",
+                        d.sqrt()
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// `nearest` from a start near one of the goal's branches: the polish from
+/// the reference (the start) finds that branch first, and its flips and
+/// branch moves count as an attempt's do (they were skipped once, as the
+/// first attempt landed on the same answer): the least travel over the
+/// closed-form branches and their turns, on every goal.
+#[test]
+fn nearest_from_near_a_branch_gets_that_answers_branches_too() {
+    let chain = common::ur10();
+    let mut rng = common::rng(23);
+    let mut nearest = nearest_solver(&chain);
+    for _ in 0..40 {
+        let q = chain.random_config(&mut rng);
+        let pose = chain.fk(&q);
+        let start: Vec<f64> = q.iter().map(|x| x + rng.random_range(-1.0..1.0)).collect();
+        let mut start = start;
+        chain.clamp(&mut start);
+        let n = nearest.solve_from(&Goal::Pose(pose), &start).unwrap();
+        assert_eq!(n.status, Status::Solved);
+        let travel = |c: &[f64]| {
+            c.iter()
+                .zip(&start)
+                .map(|(a, b)| (a - b).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
+        let least = ur::ur10_branches(&chain, &pose)
+            .iter()
+            .flat_map(|b| ur::within_limit_turns(&chain, b))
+            .map(|c| travel(&c))
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            n.travel <= least + 1e-2,
+            "travel {} where the least is {least}",
+            n.travel
+        );
+    }
+}
+
 /// Once `solve_many` holds its first answer, each further attempt gets the
 /// first attempt's iteration cap (`Tuning::attempt_iterations`, 4), not a
 /// doubled one: on UR10 poses that `fast` solves in one attempt (the same

@@ -564,3 +564,32 @@ fn ur10_probes_with_the_wider_step_need_fewer_iterations() {
         "{wide_solved} vs {narrow_solved}"
     );
 }
+
+#[test]
+fn ur10_first_attempts_solve_with_the_escape_moves() {
+    // A first attempt that stalls or reaches its cap beside the goal (on a
+    // UR, mostly with the elbow pulled straight) tries the branch moves of
+    // its recovered angles before the next start (`Tuning::escape_moves`).
+    let chain = common::ur10();
+    let first = |escape_moves: bool| {
+        let mut config = Config::default();
+        config.tuning.escape_moves = escape_moves;
+        let mut solver = common::solver(chain.clone(), config, edmik::Options::default());
+        let mut rng = common::rng(31);
+        let mut first = 0;
+        for _ in 0..300 {
+            let goal = goal_of(&chain, &chain.random_config(&mut rng));
+            let sol = solver.solve(&goal);
+            assert_eq!(sol.status, Status::Solved);
+            verify(&chain, &goal, &sol.q).unwrap();
+            first += usize::from(sol.attempts == 1);
+        }
+        first
+    };
+    let (with, without) = (first(true), first(false));
+    eprintln!(
+        "ur10, 300 goals: first attempts solved {with} with the escape moves, {without} without"
+    );
+    assert!(with >= 297, "{with} of 300");
+    assert!(with >= without + 9, "{with} vs {without}");
+}

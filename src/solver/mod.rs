@@ -622,7 +622,7 @@ impl Solver {
         let mut warm_win = false;
         let redundant_goal = redundant(chain, goal);
         // Answers of isolated solutions reach their other branches by moves.
-        let isolated_moves = !redundant_goal && setup.branch_moves;
+        let isolated_moves = !redundant_goal && setup.branch_moves && setup.config.polish;
         // A warm start polishes from the previous answer first; `nearest`
         // from the reference (its answer, if valid, one of those compared).
         if (warm || nearest) && self.setup.config.polish {
@@ -639,6 +639,13 @@ impl Solver {
             warm_win = a.failures.none() && warm;
             if a.failures.none() {
                 self.keep(&setup, goal, &a, &reference, separation, &mut found);
+                // Its branches too, as for an attempt's first answer below
+                // (which then skips them where it lands on this one).
+                if nearest && isolated_moves {
+                    let (r, sep) = (&reference, separation);
+                    self.keep_flips(&setup, goal, &a, r, sep, &mut found);
+                    self.keep_branches(&setup, goal, &a, r, sep, &mut found, usize::MAX, false);
+                }
             }
             best = Some((a, self.q.clone()));
         }
@@ -749,7 +756,7 @@ impl Solver {
                 self.local_probes = nearest;
                 // An isolated answer found before (up to whole turns) has
                 // had its flips and branch moves tried.
-                let known = !redundant_goal && self.found_before(&found);
+                let known = isolated_moves && self.found_before(&found);
                 self.keep(&setup, goal, &a, &reference, separation, &mut found);
                 if (many.is_some() || nearest) && !known {
                     self.keep_flips(&setup, goal, &a, &reference, separation, &mut found);
@@ -1007,8 +1014,15 @@ impl Solver {
                     continue;
                 }
                 let f = self.verify(setup, goal, a.report, a.residual, Some(p));
-                if f.failures.none() {
-                    self.keep(setup, goal, &f, reference, separation, found);
+                if !f.failures.none() {
+                    continue;
+                }
+                // Only a kept answer gets the moves: one within the
+                // separation of another is not kept, and a later probe may
+                // land on it again.
+                let had = found.answers.len() + found.turns.len();
+                self.keep(setup, goal, &f, reference, separation, found);
+                if found.answers.len() + found.turns.len() > had {
                     from.push(self.q.clone());
                     self.keep_flips(setup, goal, &f, reference, separation, found);
                 }
