@@ -931,17 +931,18 @@ impl Chain {
     }
 
     /// Mirrors `q` in place, as nearly as the joints allow, through the plane
-    /// of the first joint's axis and the tip: the other shoulder of an arm,
-    /// reaching the tip's point over the other side of its base. Each joint
-    /// in turn, from the first, is turned so that the next joint's axis
-    /// comes closest to its mirror image; the last two so that the tip
-    /// frame returns to where it was. Each angle is then taken, of its
-    /// values whole turns apart, as the one within its limits nearest to
-    /// where it was. An arm's offsets do not mirror, so the tip ends near
-    /// its pose, not on it: the start of a short polish to the other
-    /// branch. `frames` is a buffer of one frame per body. Returns false,
-    /// with `q` unchanged, on a chain of fewer than three joints or where
-    /// the tip lies on the first axis.
+    /// of the first joint's axis and the wrist point (the point of the last
+    /// axis nearest the one before it): the other shoulder of an arm,
+    /// reaching the wrist over the other side of its base. Each joint in
+    /// turn, from the first, is turned so that the next joint's axis comes
+    /// closest to its mirror image; the last two so that the tip frame
+    /// returns to where it was. Each angle is then taken, of its values
+    /// whole turns apart, as the one within its limits nearest to where it
+    /// was. An arm's offsets do not mirror, so the tip ends near its pose,
+    /// not on it: the start of a short polish to the other branch. `frames`
+    /// is a buffer of one frame per body. Returns false, with `q` unchanged,
+    /// on a chain of fewer than three joints or where the wrist point lies
+    /// on the first axis.
     ///
     /// ```
     /// use edmik::Chain;

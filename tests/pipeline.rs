@@ -320,7 +320,9 @@ fn the_stall_ratio_among_obstacles_applies_there_only() {
     let five = common::attempts(5);
     let mut among = common::solver_among(chain.clone(), &obstacles, eager.clone(), five.clone());
     let mut free_eager = common::solver(chain.clone(), eager, five.clone());
-    let mut free = common::solver(chain.clone(), Config::default(), five);
+    let mut plain = Config::default();
+    plain.tuning.escape_moves = false;
+    let mut free = common::solver(chain.clone(), plain, five);
     let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(5);
     let mut stalled = 0;
     for _ in 0..30 {

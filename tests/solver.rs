@@ -261,8 +261,12 @@ fn an_attempt_that_another_follows_gets_a_few_iterations_each_restart_twice_as_m
     let chain = common::ur10();
     let cap = Config::default().tuning.attempt_iterations;
     assert!(cap > 0, "the cap is on by default");
-    let mut capped = common::solver(chain.clone(), Config::default(), common::attempts(50));
-    let mut lone = common::solver(chain.clone(), Config::default(), common::attempts(1));
+    // Without the escape moves, which solve nearly every first attempt on
+    // the UR10 and would leave no restart to bound.
+    let mut config = Config::default();
+    config.tuning.escape_moves = false;
+    let mut capped = common::solver(chain.clone(), config.clone(), common::attempts(50));
+    let mut lone = common::solver(chain.clone(), config, common::attempts(1));
     let mut rng = common::rng(31);
     let (mut restarted, mut longest_lone) = (0, 0);
     for _ in 0..100 {

@@ -229,10 +229,11 @@ impl Solver {
                 tr.cost_tolerance = strict;
                 continue;
             }
-            if let Some(from) = recovered.filter(|_| a.failures.pose() > 0) {
-                if let Some(b) = self.escape(setup, goal, &from, sum, residual) {
-                    return (b, sum);
-                }
+            let off_goal = recovered.filter(|_| a.failures.pose() > 0);
+            if let Some(b) =
+                off_goal.and_then(|from| self.escape(setup, goal, &from, sum, residual))
+            {
+                return (b, sum);
             }
             return (a, sum);
         }

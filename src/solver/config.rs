@@ -193,9 +193,10 @@ pub struct Tuning {
     /// [`Prefer::Nearest`] look for an answer's other branches from the
     /// answer itself: each flip beyond `flip_tolerance`
     /// ([`Chain::flip`](crate::Chain::flip): a UR's wrist) and the
-    /// [mirror](crate::Chain::mirror) (an arm's other shoulder), each
-    /// followed by a probe back onto the goal, and so on from every new
-    /// answer they give; docs/queries.md, "Branch moves". Default on.
+    /// [mirror](crate::Chain::mirror) (an arm's other shoulder), and for
+    /// `solve_many` the mirror followed by each far flip, each followed by
+    /// a probe back onto the goal, and so on from every new answer they
+    /// give (with polish on); docs/method.md, "Branch moves". Default on.
     pub branch_moves: bool,
     /// Where the chain's solutions for the goal are isolated, an attempt
     /// that stalls or reaches its cap off the goal tries the branch moves
