@@ -272,6 +272,24 @@ fn nearest_on_the_ur10_and_iiwa14_never_travels_farther_than_fast_and_takes_the_
     }
 }
 
+/// The UR10's least joint travel from `from` to `pose`: over the
+/// closed-form branches of `tests/common/ur.rs`, each angle at every turn
+/// within the limits.
+fn ur10_least_travel(chain: &Chain, pose: &Isometry3<f64>, from: &[f64]) -> f64 {
+    let travel = |q: &[f64]| {
+        q.iter()
+            .zip(from)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    ur::ur10_branches(chain, pose)
+        .iter()
+        .flat_map(|b| ur::within_limit_turns(chain, b))
+        .map(|q| travel(&q))
+        .fold(f64::INFINITY, f64::min)
+}
+
 /// `nearest` on the UR10 against the exact least travel: the closed-form
 /// branches of `tests/common/ur.rs`, each angle at every turn within the
 /// limits. Its branch moves (the far wrist flip and the mirror) reach the
@@ -287,18 +305,7 @@ fn nearest_on_the_ur10_comes_within_5_percent_of_the_closed_form_least_travel() 
         let pose = chain.fk(&chain.random_config(&mut rng));
         let n = nearest.solve_from(&Goal::Pose(pose), &current).unwrap();
         assert_eq!(n.status, Status::Solved);
-        let travel = |q: &[f64]| {
-            q.iter()
-                .zip(&current)
-                .map(|(a, b)| (a - b).powi(2))
-                .sum::<f64>()
-                .sqrt()
-        };
-        let least = ur::ur10_branches(&chain, &pose)
-            .iter()
-            .flat_map(|b| ur::within_limit_turns(&chain, b))
-            .map(|q| travel(&q))
-            .fold(f64::INFINITY, f64::min);
+        let least = ur10_least_travel(&chain, &pose, &current);
         // Within the tolerance of the pose, a little below the exact least.
         assert!(
             n.travel >= least - 1e-3,
@@ -473,18 +480,7 @@ fn nearest_from_near_a_branch_gets_that_answers_branches_too() {
         chain.clamp(&mut start);
         let n = nearest.solve_from(&Goal::Pose(pose), &start).unwrap();
         assert_eq!(n.status, Status::Solved);
-        let travel = |c: &[f64]| {
-            c.iter()
-                .zip(&start)
-                .map(|(a, b)| (a - b).powi(2))
-                .sum::<f64>()
-                .sqrt()
-        };
-        let least = ur::ur10_branches(&chain, &pose)
-            .iter()
-            .flat_map(|b| ur::within_limit_turns(&chain, b))
-            .map(|c| travel(&c))
-            .fold(f64::INFINITY, f64::min);
+        let least = ur10_least_travel(&chain, &pose, &start);
         assert!(
             n.travel <= least + 1e-2,
             "travel {} where the least is {least}",
