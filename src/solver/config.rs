@@ -203,7 +203,7 @@ pub struct Tuning {
     /// of its recovered angles (each far flip and the mirror, each followed
     /// by a probe) before the next start: most first attempts that end
     /// beside the goal with a stretched elbow on a UR arm then solve
-    /// (docs/profile.md, "Why first attempts fail"). Default on.
+    /// (docs/profile.md, "Escape moves"). Default on.
     pub escape_moves: bool,
     /// Where the chain's solutions for the goal are isolated,
     /// [`Solver::solve_many`](super::Solver::solve_many) ends its search once
@@ -240,7 +240,9 @@ pub struct Tuning {
     /// With [`Prefer::Nearest`], the valid answers collected (from a polish
     /// from the reference, the attempts [`Prefer::Fast`] makes, then the
     /// pool's entries nearest the reference; each answer's flips count)
-    /// before the nearest of them is returned. Default 3.
+    /// before the nearest of them is returned. Where the solutions are
+    /// isolated and `branch_moves` is on, the answers the moves reach are
+    /// compared instead. Default 3.
     pub nearest_answers: usize,
     /// With [`Prefer::Nearest`], most polishes spent sliding each answer of a
     /// redundant chain towards the reference. Default 8.
