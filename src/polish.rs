@@ -439,6 +439,48 @@ impl Polisher {
         }
     }
 
+    /// Removes from the joint move `d` at `q` its part that changes the
+    /// tip's errors for `goal` to first order, orthogonally in the metric of
+    /// the joint `weights` (all 1 where `None`): what is left moves along the
+    /// goal's solutions, where a redundant chain has them, and where `d` is
+    /// the way to a configuration, ends at the solution nearest it in that
+    /// metric to first order.
+    ///
+    /// # Panics
+    ///
+    /// If `q`, `d` or `weights` has not one entry per joint.
+    pub fn along_solutions(
+        &mut self,
+        chain: &Chain,
+        goal: &Goal,
+        q: &[f64],
+        weights: Option<&[f64]>,
+        d: &mut [f64],
+    ) {
+        assert_eq!(q.len(), self.dof, "one angle per joint");
+        assert_eq!(d.len(), self.dof, "one angle per joint");
+        let w = |i: usize| weights.map_or(1.0, |w| w[i]);
+        chain.body_frames(q, &mut self.frames);
+        let tip = chain.tip_pose(&self.frames);
+        chain.tip_jacobian_into(&self.frames, &mut self.jac);
+        shape_jacobian(goal, &tip, &mut self.jac);
+        // d − W⁻¹Jᵀ (J W⁻¹ Jᵀ)⁻¹ J d, the rows a position goal drops held by
+        // the tiny diagonal.
+        let mut jwj = Matrix6::from_diagonal_element(1e-12);
+        let mut jd = Vector6::zeros();
+        for (i, col) in self.jac.column_iter().enumerate() {
+            jwj.ger(1.0 / w(i), &col, &col, 1.0);
+            jd.axpy(d[i], &col, 1.0);
+        }
+        let Some(chol) = Cholesky::new(jwj) else {
+            return;
+        };
+        let y = chol.solve(&jd);
+        for (i, (x, col)) in d.iter_mut().zip(self.jac.column_iter()).enumerate() {
+            *x -= col.dot(&y) / w(i);
+        }
+    }
+
     /// Bounds on Δθ: joint limits relative to `q`, intersected with the trust box.
     fn set_bounds(&mut self, chain: &Chain, q: &[f64], delta: f64) {
         for (i, (joint, &t)) in chain.joints.iter().zip(q).enumerate() {
@@ -835,6 +877,7 @@ fn shape_jacobian(goal: &Goal, tip: &Isometry3<f64>, jac: &mut Matrix6xX<f64>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::goal::GoalKind;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
@@ -913,5 +956,40 @@ mod tests {
             );
         }
         assert!(guessed > 2500, "{guessed} guessed, {fallbacks} to clarabel");
+    }
+
+    #[test]
+    fn moves_along_solutions_keep_the_goal_to_first_order_and_are_weighted_projections() {
+        // A Panda at random configurations, goals of each kind it reaches
+        // there: the projected move changes the goal's errors only to second
+        // order, and what it removed is W-orthogonal to every move along the
+        // solutions (so the whole projected way to a point ends nearest it).
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/robots/panda.urdf");
+        let chain = Chain::from_urdf_file(path, "panda_link0", "panda_link8").unwrap();
+        let mut p = Polisher::new(&chain);
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let weights: Vec<f64> = (0..7).map(|_| rng.random_range(0.5..2.0)).collect();
+        for case in 0..60 {
+            let q = chain.random_config(&mut rng);
+            let kind = [GoalKind::Pose, GoalKind::Position, GoalKind::Aim][case % 3];
+            let goal = Goal::reached(&chain, &q, kind);
+            let w = (case % 2 == 1).then_some(weights.as_slice());
+            let raw: Vec<f64> = (0..7).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let mut d = raw.clone();
+            p.along_solutions(&chain, &goal, &q, w, &mut d);
+            let mut e: Vec<f64> = (0..7).map(|_| rng.random_range(-1.0..1.0)).collect();
+            p.along_solutions(&chain, &goal, &q, w, &mut e);
+            let error_after = |m: &[f64], t: f64| {
+                let x: Vec<f64> = q.iter().zip(m).map(|(a, b)| a + t * b).collect();
+                let (pe, oe) = goal.errors(&chain.fk(&x));
+                pe + oe
+            };
+            let t = 1e-4;
+            let (along, off) = (error_after(&d, t), error_after(&raw, t));
+            assert!(along < 1e-3 * off, "case {case}: {along} along, {off} off");
+            let wi = |i: usize| w.map_or(1.0, |w| w[i]);
+            let inner: f64 = (0..7).map(|i| wi(i) * (raw[i] - d[i]) * e[i]).sum();
+            assert!(inner.abs() < 1e-6, "case {case}: removed part not orthogonal: {inner}");
+        }
     }
 }

@@ -244,13 +244,20 @@ pub struct Tuning {
     /// isolated and `branch_moves` is on, the answers the moves reach are
     /// compared instead. Default 3.
     pub nearest_answers: usize,
-    /// With [`Prefer::Nearest`], most polishes spent sliding each answer of a
-    /// redundant chain towards the reference. Default 8.
+    /// With [`Prefer::Nearest`], most probes spent sliding each answer of a
+    /// redundant chain towards the reference along the goal's solutions.
+    /// Default 5.
     pub nearest_slide_steps: usize,
     /// With [`Prefer::Nearest`], an answer is slid only where its travel is
     /// at most this multiple of the least travel of the answers kept before
     /// it (the first always is; a large number: every one). Default 1.5.
     pub nearest_slide_within: f64,
+    /// With [`Prefer::Nearest`] where the goal's solutions are isolated, a
+    /// branch move is probed only where its start (up to whole turns) travels
+    /// at most this multiple of the least travel of the answers kept before:
+    /// a probe lands near its start. Default 1.2 (a large number: every
+    /// move).
+    pub nearest_move_within: f64,
     /// Most random draws spent filling the start pool. Default 20,000.
     pub start_pool_draws: usize,
 }
@@ -288,8 +295,9 @@ impl Default for Tuning {
             limit_tolerance: 1e-9,
             imprecise_attempts: 0,
             nearest_answers: 3,
-            nearest_slide_steps: 8,
+            nearest_slide_steps: 5,
             nearest_slide_within: 1.5,
+            nearest_move_within: 1.2,
             start_pool_draws: 20_000,
         }
     }
@@ -349,6 +357,7 @@ impl Tuning {
         non_negative("tuning.limit_tolerance", self.limit_tolerance)?;
         non_negative("tuning.flip_tolerance", self.flip_tolerance)?;
         non_negative("tuning.nearest_slide_within", self.nearest_slide_within)?;
+        non_negative("tuning.nearest_move_within", self.nearest_move_within)?;
         at_least_one("tuning.nearest_answers", self.nearest_answers)
     }
 }

@@ -870,15 +870,8 @@ impl Solver {
             // `nearest` slides only an answer that may become the one
             // returned: sliding shortens the travel along one branch.
             let within = setup.config.tuning.nearest_slide_within;
-            let may_win = !found.nearest || {
-                let least = found
-                    .answers
-                    .iter()
-                    .map(|(_, q)| self.distance(q, reference))
-                    .fold(f64::INFINITY, f64::min);
-                self.distance(&self.q, reference) <= within * least
-            };
-            if may_win {
+            let least = self.least_travel(found, reference);
+            if !found.nearest || self.distance(&self.q, reference) <= within * least {
                 a = self.slide(setup, goal, a, reference);
             }
         }
@@ -901,28 +894,34 @@ impl Solver {
     }
 
     /// Slides the valid answer `a` (in `self.q`) of a redundant chain
-    /// towards `reference` along the goal's solutions: a move towards the
-    /// reference, then polish back onto the goal (its least-norm correction
-    /// undoes only the part of the move that leaves the solutions), kept
-    /// while the answer stays valid and travels less; at most
-    /// [`Tuning::nearest_slide_steps`] polishes. The answer, in `self.q`, is returned.
+    /// towards `reference` along the goal's solutions: the move towards the
+    /// reference less its part that leaves the solutions to first order
+    /// ([`Polisher::along_solutions`]), then a probe back onto the goal,
+    /// kept while the answer stays valid and travels less, the move halved
+    /// where it does not; at most [`Tuning::nearest_slide_steps`] probes.
+    /// The answer, in `self.q`, is returned.
     fn slide(&mut self, setup: &Setup, goal: &Goal, a: Attempt, reference: &[f64]) -> Attempt {
         if !redundant(&setup.chain, goal) || !setup.config.polish {
             return a;
         }
         let mut a = a;
         let mut travel = self.distance(&self.q, reference);
-        // Half way first: a whole step would polish from the reference
-        // itself, which `nearest` has done already, and leave the answer's
-        // own branch.
-        let mut step = 0.5;
+        // A whole move first: along the solutions, to first order, it ends
+        // at the least travel.
+        let mut step = 1.0;
         let mut at = self.q.clone();
+        let mut d = vec![0.0; at.len()];
         for _ in 0..setup.config.tuning.nearest_slide_steps {
             if travel < 1e-9 || step < 1.0 / 64.0 {
                 break;
             }
-            for ((q, &x), &r) in self.q.iter_mut().zip(&at).zip(reference) {
-                *q = x + step * (r - x);
+            for ((d, &x), &r) in d.iter_mut().zip(&at).zip(reference) {
+                *d = step * (r - x);
+            }
+            let w = self.options.joint_weights.as_deref();
+            self.polisher.along_solutions(&setup.chain, goal, &at, w, &mut d);
+            for ((q, &x), &d) in self.q.iter_mut().zip(&at).zip(&d) {
+                *q = x + d;
             }
             self.clamp(&setup.chain);
             let p = self.probe(setup, goal);
@@ -983,6 +982,7 @@ impl Solver {
         let answer = self.q.clone();
         let local = std::mem::replace(&mut self.local_probes, false);
         let chain = &setup.chain;
+        let move_within = setup.config.tuning.nearest_move_within;
         let mut from = vec![answer.clone()];
         let mut next = 0;
         while next < from.len() && found.answers.len() < limit {
@@ -1009,6 +1009,14 @@ impl Solver {
                     chain.flip_off(&mut self.q, j, &mut self.frames);
                 }
                 self.clamp(chain);
+                // `nearest` probes only a start that may win (a probe lands
+                // near its start).
+                if found.nearest
+                    && self.wrapped_distance(&self.q, reference)
+                        > move_within * self.least_travel(found, reference)
+                {
+                    continue;
+                }
                 let p = self.probe(setup, goal);
                 if !p.converged || !self.within_limits(chain) || self.found_before(found) {
                     continue;
@@ -1030,6 +1038,13 @@ impl Solver {
         }
         self.local_probes = local;
         self.q = answer;
+    }
+
+    /// The least travel from `reference` of `found.answers` (infinite where
+    /// there are none).
+    fn least_travel(&self, found: &Found, reference: &[f64]) -> f64 {
+        let travel = found.answers.iter().map(|(_, a)| self.distance(a, reference));
+        travel.fold(f64::INFINITY, f64::min)
     }
 
     /// Whether `self.q` lies within [`SAME_BRANCH`] of an answer of `found`,
