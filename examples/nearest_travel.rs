@@ -8,12 +8,16 @@
 //! its own), so that the UR10's ±2π joints do not count a whole turn.
 //!
 //! `cargo run --release --example nearest_travel [panda|iiwa14|ur10]
-//! [--goals N] [--only fast|nearest]`: default all three arms, 100 goals.
+//! [--goals N] [--only fast|nearest] [--time R]`: default all three arms, 100 goals.
 //! With `--only`, only that query is solved (no restarts), for counting its
 //! work, e.g. under `valgrind --tool=callgrind
-//! --toggle-collect='edmik::solver::Solver::solve_from'`.
+//! --toggle-collect='edmik::solver::Solver::solve_from'`. With `--time R`,
+//! the same goals (no restarts) are solved by both queries in turn, goal by
+//! goal, R rounds, and their wall-clock means and ratio are printed: the
+//! machine's slow spells fall on both alike.
 
 use std::f64::consts::TAU;
+use std::time::{Duration, Instant};
 
 use edmik::rand::SeedableRng;
 use edmik::{Chain, Config, Goal, Options, Prefer, Solver, Status};
@@ -28,6 +32,7 @@ fn main() -> edmik::Result<()> {
     };
     let goals = value("--goals").map_or(100, |s| s.parse().expect("--goals N"));
     let only = value("--only").map(String::as_str);
+    let rounds: Option<usize> = value("--time").map(|s| s.parse().expect("--time R"));
     let named: Vec<&str> = args
         .iter()
         .map(String::as_str)
@@ -45,7 +50,10 @@ fn main() -> edmik::Result<()> {
             _ => ("ur10.urdf", "world", "ee_link"),
         };
         let chain = Chain::from_urdf_file(format!("scenes/robots/{file}"), base, tip)?;
-        measure(robot, &chain, goals, only)?;
+        match rounds {
+            Some(r) => time(robot, &chain, goals, r)?,
+            None => measure(robot, &chain, goals, only)?,
+        }
     }
     Ok(())
 }
@@ -55,6 +63,56 @@ fn solver(chain: &Chain, options: Options) -> edmik::Result<Solver> {
     let mut s = Solver::new(chain.clone(), Config::default())?;
     s.set_options(options)?;
     Ok(s)
+}
+
+/// Wall clock of `fast` and `nearest` on the goals of `--only`, solved in
+/// turn goal by goal (which goes first alternates by round), `rounds` times.
+fn time(robot: &str, chain: &Chain, goals: usize, rounds: usize) -> edmik::Result<()> {
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let cases: Vec<(Vec<f64>, Goal)> = (0..goals)
+        .map(|_| {
+            let current = chain.random_config(&mut rng);
+            (
+                current,
+                Goal::reached_in_full(chain, &chain.random_config(&mut rng)),
+            )
+        })
+        .collect();
+    let nearest_options = Options {
+        prefer: Prefer::Nearest,
+        ..Options::default()
+    };
+    let mut solvers = [
+        solver(chain, Options::default())?,
+        solver(chain, nearest_options)?,
+    ];
+    let mut total = [Duration::ZERO; 2];
+    let mut ratios = Vec::with_capacity(rounds);
+    for round in 0..rounds {
+        let mut this = [Duration::ZERO; 2];
+        for (current, goal) in &cases {
+            for k in [round % 2, 1 - round % 2] {
+                let t = Instant::now();
+                std::hint::black_box(solvers[k].solve_from(goal, current)?);
+                this[k] += t.elapsed();
+            }
+        }
+        ratios.push(this[1].as_secs_f64() / this[0].as_secs_f64());
+        total[0] += this[0];
+        total[1] += this[1];
+    }
+    let per = |d: Duration| 1e6 * d.as_secs_f64() / (rounds * goals) as f64;
+    let (lo, hi) = ratios
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(l, h), &r| (l.min(r), h.max(r)));
+    println!(
+        "{robot}: {goals} goals × {rounds} rounds: fast {:.1} µs, nearest {:.1} µs a solve, \
+         nearest / fast {:.2} (rounds {lo:.2}–{hi:.2})",
+        per(total[0]),
+        per(total[1]),
+        total[1].as_secs_f64() / total[0].as_secs_f64(),
+    );
+    Ok(())
 }
 
 fn measure(robot: &str, chain: &Chain, goals: usize, only: Option<&str>) -> edmik::Result<()> {

@@ -989,7 +989,10 @@ mod tests {
             assert!(along < 1e-3 * off, "case {case}: {along} along, {off} off");
             let wi = |i: usize| w.map_or(1.0, |w| w[i]);
             let inner: f64 = (0..7).map(|i| wi(i) * (raw[i] - d[i]) * e[i]).sum();
-            assert!(inner.abs() < 1e-6, "case {case}: removed part not orthogonal: {inner}");
+            assert!(
+                inner.abs() < 1e-6,
+                "case {case}: removed part not orthogonal: {inner}"
+            );
         }
     }
 }

@@ -919,7 +919,8 @@ impl Solver {
                 *d = step * (r - x);
             }
             let w = self.options.joint_weights.as_deref();
-            self.polisher.along_solutions(&setup.chain, goal, &at, w, &mut d);
+            self.polisher
+                .along_solutions(&setup.chain, goal, &at, w, &mut d);
             for ((q, &x), &d) in self.q.iter_mut().zip(&at).zip(&d) {
                 *q = x + d;
             }
@@ -1043,7 +1044,10 @@ impl Solver {
     /// The least travel from `reference` of `found.answers` (infinite where
     /// there are none).
     fn least_travel(&self, found: &Found, reference: &[f64]) -> f64 {
-        let travel = found.answers.iter().map(|(_, a)| self.distance(a, reference));
+        let travel = found
+            .answers
+            .iter()
+            .map(|(_, a)| self.distance(a, reference));
         travel.fold(f64::INFINITY, f64::min)
     }
 
