@@ -569,12 +569,10 @@ fn ur10_probes_with_the_wider_step_need_fewer_iterations() {
     );
 }
 
-#[test]
-fn ur10_first_attempts_solve_with_the_escape_moves() {
-    // A first attempt that stalls or reaches its cap beside the goal (on a
-    // UR, mostly with the elbow pulled straight) tries the branch moves of
-    // its recovered angles before the next start (`Tuning::escape_moves`).
-    let chain = common::ur10();
+/// First attempts (of 300 goals from `chain`'s random configurations)
+/// that solve, with the escape moves on and off; every answer solved and
+/// checked by forward kinematics.
+fn first_attempts_with_and_without_escape_moves(chain: &Chain, name: &str) -> (usize, usize) {
     let first = |escape_moves: bool| {
         let mut config = Config::default();
         config.tuning.escape_moves = escape_moves;
@@ -582,18 +580,41 @@ fn ur10_first_attempts_solve_with_the_escape_moves() {
         let mut rng = common::rng(31);
         let mut first = 0;
         for _ in 0..300 {
-            let goal = goal_of(&chain, &chain.random_config(&mut rng));
+            let goal = goal_of(chain, &chain.random_config(&mut rng));
             let sol = solver.solve(&goal);
             assert_eq!(sol.status, Status::Solved);
-            verify(&chain, &goal, &sol.q).unwrap();
+            verify(chain, &goal, &sol.q).unwrap();
             first += usize::from(sol.attempts == 1);
         }
         first
     };
     let (with, without) = (first(true), first(false));
     eprintln!(
-        "ur10, 300 goals: first attempts solved {with} with the escape moves, {without} without"
+        "{name}, 300 goals: first attempts solved {with} with the escape moves, {without} without"
     );
+    (with, without)
+}
+
+#[test]
+fn ur10_first_attempts_solve_with_the_escape_moves() {
+    // A first attempt that stalls or reaches its cap beside the goal (on a
+    // UR, mostly with the elbow pulled straight) tries the branch moves of
+    // its recovered angles before the next start (`Tuning::escape_moves`).
+    let (with, without) = first_attempts_with_and_without_escape_moves(&common::ur10(), "ur10");
     assert!(with >= 297, "{with} of 300");
     assert!(with >= without + 9, "{with} vs {without}");
+}
+
+#[test]
+fn redundant_first_attempts_at_a_limit_solve_more_often_with_the_escape_moves() {
+    // On the redundant arms first attempts fail mostly with a joint at its
+    // limit; the branch moves of the recovered angles solve some of them
+    // (measured: iiwa 14 295 with, 285 without; Panda 268, 266).
+    for (chain, name, gain) in [
+        (common::iiwa14(), "iiwa14", 5),
+        (common::panda(), "panda", 1),
+    ] {
+        let (with, without) = first_attempts_with_and_without_escape_moves(&chain, name);
+        assert!(with >= without + gain, "{name}: {with} vs {without}");
+    }
 }

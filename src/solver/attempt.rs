@@ -201,14 +201,14 @@ impl Solver {
             let near = self.setup.config.tuning.stall_polish_within;
             // So is an exploring attempt at its cap.
             let judge = stalled || explore && sum.iterations >= budget;
-            // A stalled or capped attempt of isolated solutions may end at a
-            // local minimum beside the goal's branches: its recovered angles
-            // are the start of its branch moves (see `escape`).
+            // A stalled or capped attempt may end at a local minimum beside
+            // the goal's branches (a stretched elbow, a joint at its limit):
+            // its recovered angles are the start of its branch moves (see
+            // `escape`).
             let escape = polish
                 && (stalled || sum.iterations >= budget)
                 && self.setup.config.tuning.escape_moves
-                && chain.dof() >= 3
-                && !redundant(chain, goal);
+                && chain.dof() >= 3;
             let recovered = escape.then(|| self.q.clone());
             let polished = polish.then(|| match judge.then(|| self.probe(setup, goal)) {
                 Some(p) if p.converged || p.position_error > near || p.orientation_error > near => {
@@ -328,8 +328,8 @@ impl Solver {
         total.expect("a path of at least two stages")
     }
 
-    /// The way out of an attempt that ended off the goal where its
-    /// solutions are isolated ([`Tuning::escape_moves`]): from its
+    /// The way out of an attempt that ended off the goal
+    /// ([`Tuning::escape_moves`]): from its
     /// recovered angles `from`, each far flip and the
     /// [mirror](crate::Chain::mirror) (the branch moves of
     /// `Solver::keep_branches`), each followed by a probe; the first that

@@ -198,11 +198,11 @@ pub struct Tuning {
     /// a probe back onto the goal, and so on from every new answer they
     /// give (with polish on); docs/method.md, "Branch moves". Default on.
     pub branch_moves: bool,
-    /// Where the chain's solutions for the goal are isolated, an attempt
-    /// that stalls or reaches its cap off the goal tries the branch moves
-    /// of its recovered angles (each far flip and the mirror, each followed
-    /// by a probe) before the next start: most first attempts that end
-    /// beside the goal with a stretched elbow on a UR arm then solve
+    /// An attempt that stalls or reaches its cap off the goal tries the
+    /// branch moves of its recovered angles (each far flip and the mirror,
+    /// each followed by a probe) before the next start: most first attempts
+    /// that end beside the goal with a stretched elbow on a UR arm then
+    /// solve, and some that end at a joint limit on a redundant arm
     /// (docs/profile.md, "Escape moves"). Default on.
     pub escape_moves: bool,
     /// Where the chain's solutions for the goal are isolated,
