@@ -870,8 +870,9 @@ impl Solver {
             // `nearest` slides only an answer that may become the one
             // returned: sliding shortens the travel along one branch.
             let within = setup.config.tuning.nearest_slide_within;
-            let least = self.least_travel(found, reference);
-            if !found.nearest || self.distance(&self.q, reference) <= within * least {
+            if !found.nearest
+                || self.distance(&self.q, reference) <= within * self.least_travel(found, reference)
+            {
                 a = self.slide(setup, goal, a, reference);
             }
         }
