@@ -329,10 +329,10 @@ impl Solver {
     }
 
     /// The way out of an attempt that ended off the goal
-    /// ([`Tuning::escape_moves`]): from its
-    /// recovered angles `from`, each far flip and the
-    /// [mirror](crate::Chain::mirror) (the branch moves of
-    /// `Solver::keep_branches`), each followed by a probe; the first that
+    /// ([`Tuning::escape_moves`]): from its recovered angles `from`, each
+    /// far flip, the [mirror](crate::Chain::mirror), then the mirror with
+    /// each far flip (the branch moves of `Solver::solve_many`), each
+    /// followed by a probe; the first that
     /// reaches a valid answer (with the flips of one in collision) is
     /// returned, left in `self.q`. Else `None`, `self.q` unchanged.
     fn escape(
@@ -345,14 +345,24 @@ impl Solver {
     ) -> Option<Attempt> {
         let chain = &setup.chain;
         let answer = self.q.clone();
-        let moves = setup.far_flips.iter().map(|&j| Some(j)).chain([None]);
-        for flip in moves {
-            self.q.copy_from_slice(from);
-            let moved = match flip {
-                Some(j) => chain.flip_off(&mut self.q, j, &mut self.frames).is_some(),
-                None => chain.mirror(&mut self.q, &mut self.frames),
-            };
-            if !moved {
+        let mut mirrored = from.to_vec();
+        let mirrored = chain
+            .mirror(&mut mirrored, &mut self.frames)
+            .then_some(mirrored);
+        // Each far flip, the mirror, then the mirror with each far flip.
+        let far = || setup.far_flips.iter().copied().map(Some);
+        let moves = far()
+            .map(|j| (from, j))
+            .chain(mirrored.iter().flat_map(|m| {
+                std::iter::once(None)
+                    .chain(far())
+                    .map(move |j| (m.as_slice(), j))
+            }));
+        for (base, flip) in moves {
+            self.q.copy_from_slice(base);
+            if let Some(j) = flip
+                && chain.flip_off(&mut self.q, j, &mut self.frames).is_none()
+            {
                 continue;
             }
             self.clamp(chain);
