@@ -609,10 +609,10 @@ fn ur10_first_attempts_solve_with_the_escape_moves() {
 fn redundant_first_attempts_at_a_limit_solve_more_often_with_the_escape_moves() {
     // On the redundant arms first attempts fail mostly with a joint at its
     // limit; the branch moves of the recovered angles solve some of them
-    // (measured: iiwa 14 295 with, 285 without; Panda 268, 266).
+    // (measured: iiwa 14 296 with, 285 without; Panda 275, 266).
     for (chain, name, gain) in [
         (common::iiwa14(), "iiwa14", 5),
-        (common::panda(), "panda", 1),
+        (common::panda(), "panda", 5),
     ] {
         let (with, without) = first_attempts_with_and_without_escape_moves(&chain, name);
         assert!(with >= without + gain, "{name}: {with} vs {without}");

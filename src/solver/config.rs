@@ -199,11 +199,11 @@ pub struct Tuning {
     /// give (with polish on); docs/method.md, "Branch moves". Default on.
     pub branch_moves: bool,
     /// An attempt that stalls or reaches its cap off the goal tries the
-    /// branch moves of its recovered angles (each far flip and the mirror,
-    /// each followed by a probe) before the next start: most first attempts
-    /// that end beside the goal with a stretched elbow on a UR arm then
-    /// solve, and some that end at a joint limit on a redundant arm
-    /// (docs/profile.md, "Escape moves"). Default on.
+    /// branch moves of its recovered angles (each far flip, the mirror, and
+    /// the mirror with each far flip, each followed by a probe) before the
+    /// next start: most first attempts that end beside the goal with a
+    /// stretched elbow on a UR arm then solve, and some that end at a joint
+    /// limit (docs/profile.md, "Escape moves"). Default on.
     pub escape_moves: bool,
     /// Where the chain's solutions for the goal are isolated,
     /// [`Solver::solve_many`](super::Solver::solve_many) ends its search once
