@@ -345,24 +345,9 @@ impl Solver {
     ) -> Option<Attempt> {
         let chain = &setup.chain;
         let answer = self.q.clone();
-        let mut mirrored = from.to_vec();
-        let mirrored = chain
-            .mirror(&mut mirrored, &mut self.frames)
-            .then_some(mirrored);
-        // Each far flip, the mirror, then the mirror with each far flip.
-        let far = || setup.far_flips.iter().copied().map(Some);
-        let moves = far()
-            .map(|j| (from, j))
-            .chain(mirrored.iter().flat_map(|m| {
-                std::iter::once(None)
-                    .chain(far())
-                    .map(move |j| (m.as_slice(), j))
-            }));
-        for (base, flip) in moves {
-            self.q.copy_from_slice(base);
-            if let Some(j) = flip
-                && chain.flip_off(&mut self.q, j, &mut self.frames).is_none()
-            {
+        let mirrored = self.mirror_of(chain, from);
+        for m in setup.moves(true) {
+            if !self.start_move(chain, from, mirrored.as_deref(), m) {
                 continue;
             }
             self.clamp(chain);

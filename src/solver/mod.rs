@@ -118,7 +118,26 @@ const SAME_BRANCH: f64 = 1e-2;
 /// answer in collision.
 const MAX_FLIPS: usize = 3;
 
+/// A branch move ([`Tuning::branch_moves`]): from a configuration or its
+/// [mirror](crate::Chain::mirror), then a far flip or none.
+#[derive(Clone, Copy, Debug)]
+struct Move {
+    mirrored: bool,
+    flip: Option<usize>,
+}
+
 impl Setup {
+    /// The branch moves in the order they are tried: each far flip, the
+    /// mirror, and where `combined`, the mirror with each far flip.
+    fn moves(&self, combined: bool) -> impl Iterator<Item = Move> + '_ {
+        let flips = self.far_flips.iter().map(|&j| (false, Some(j)));
+        let mirror = std::iter::once((true, None));
+        let both = self.far_flips.iter().filter(move |_| combined);
+        let both = both.map(|&j| (true, Some(j)));
+        let moves = flips.chain(mirror).chain(both);
+        moves.map(|(mirrored, flip)| Move { mirrored, flip })
+    }
+
     /// The index of `kind`'s graphs in [`Setup::graphs`].
     fn slot(kind: GoalKind) -> usize {
         match kind {
@@ -990,25 +1009,13 @@ impl Solver {
         while next < from.len() && found.answers.len() < limit {
             let q = from[next].clone();
             next += 1;
-            // The moves' starts: each far flip, the mirror, and the mirror
-            // with each far flip.
-            let mut mirrored = q.clone();
-            let mirrored = chain
-                .mirror(&mut mirrored, &mut self.frames)
-                .then_some(mirrored);
-            let flips = || std::iter::once(None).chain(setup.far_flips.iter().copied().map(Some));
-            let starts = flips()
-                .skip(1)
-                .map(|j| (&q, j))
-                .chain(mirrored.iter().flat_map(|m| flips().map(move |j| (m, j))))
-                .filter(|&(b, j)| combined || j.is_none() || std::ptr::eq(b, &q));
-            for (base, flip) in starts {
+            let mirrored = self.mirror_of(chain, &q);
+            for m in setup.moves(combined) {
                 if found.answers.len() >= limit {
                     break;
                 }
-                self.q.clone_from(base);
-                if let Some(j) = flip {
-                    chain.flip_off(&mut self.q, j, &mut self.frames);
+                if !self.start_move(chain, &q, mirrored.as_deref(), m) {
+                    continue;
                 }
                 self.clamp(chain);
                 // `nearest` probes only a start that may win (a probe lands
@@ -1040,6 +1047,33 @@ impl Solver {
         }
         self.local_probes = local;
         self.q = answer;
+    }
+
+    /// `q` mirrored ([`Chain::mirror`]), where the chain has a mirror there.
+    fn mirror_of(&mut self, chain: &Chain, q: &[f64]) -> Option<Vec<f64>> {
+        let mut mirrored = q.to_vec();
+        chain
+            .mirror(&mut mirrored, &mut self.frames)
+            .then_some(mirrored)
+    }
+
+    /// Sets `self.q` to the start of the branch move `m` from `q`, whose
+    /// mirror is `mirrored`; false where the move does not exist.
+    fn start_move(
+        &mut self,
+        chain: &Chain,
+        q: &[f64],
+        mirrored: Option<&[f64]>,
+        m: Move,
+    ) -> bool {
+        let base = match (m.mirrored, mirrored) {
+            (false, _) => q,
+            (true, Some(b)) => b,
+            (true, None) => return false,
+        };
+        self.q.copy_from_slice(base);
+        m.flip
+            .is_none_or(|j| chain.flip_off(&mut self.q, j, &mut self.frames).is_some())
     }
 
     /// The least travel from `reference` of `found.answers` (infinite where
