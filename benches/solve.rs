@@ -69,9 +69,12 @@ fn solve_rows(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(3));
     for (name, chain) in rows() {
         let goals = goals(&chain, 32, 1);
-        // The table's protocol: one attempt from the zero configuration.
+        // The table's protocol: one attempt from the zero configuration, the
+        // method itself (no probe from the start).
         let zero = chain.neutral();
-        let mut solver = Solver::new(chain, Config::default()).expect("default config");
+        let mut config = Config::default();
+        config.tuning.start_probe = false;
+        let mut solver = Solver::new(chain, config).expect("default config");
         solver
             .set_options(Options {
                 max_attempts: 1,

@@ -150,6 +150,19 @@ pub struct Report {
 }
 
 impl Report {
+    /// The report of a solve that took no iteration (cost and gradient not
+    /// evaluated: NaN), its trust region at `radius`.
+    pub(crate) fn none(radius: f64) -> Report {
+        Report {
+            cost: f64::NAN,
+            gradient_norm: f64::NAN,
+            iterations: 0,
+            inner_iterations: 0,
+            stop: Stop::Iterations,
+            radius,
+        }
+    }
+
     /// The report of a solve that went on as `next`: iterations of both,
     /// the rest from `next`.
     pub fn then(self, next: Report) -> Report {

@@ -47,6 +47,7 @@ fn table_json_has_the_documented_fields() {
             "mean_iterations",
             "mean_attempts",
             "first_attempt_rate",
+            "start_probe_rate",
             "start",
             "max_position_error",
             "max_orientation_error",
@@ -56,6 +57,8 @@ fn table_json_has_the_documented_fields() {
         // The paper's protocol: one attempt from the zero configuration.
         assert_eq!(r["start"], "zero");
         assert_eq!(r["first_attempt_rate"], r["success_rate"]);
+        // The method itself, not a probe from the start.
+        assert_eq!(r["start_probe_rate"], 0.0);
         assert!(r["paper_success_rate"].is_number() && r["paper_mean_ms"].is_number());
         let s = r["success_rate"].as_f64().unwrap();
         assert!((0.0..=1.0).contains(&s));

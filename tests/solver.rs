@@ -569,30 +569,59 @@ fn ur10_probes_with_the_wider_step_need_fewer_iterations() {
     );
 }
 
-/// First attempts (of 300 goals from `chain`'s random configurations)
-/// that solve, with the escape moves on and off; every answer solved and
-/// checked by forward kinematics.
-fn first_attempts_with_and_without_escape_moves(chain: &Chain, name: &str) -> (usize, usize) {
-    let first = |escape_moves: bool| {
+/// What a solver does on 300 goals from `chain`'s random configurations,
+/// every one solved and checked by forward kinematics.
+#[derive(Debug, Clone, Copy)]
+struct FirstAttempts {
+    /// Goals solved by their first attempt.
+    first: usize,
+    /// Trust-region iterations, summed.
+    iterations: usize,
+    /// Goals answered without any iteration (the start's probe).
+    no_iterations: usize,
+}
+
+/// [`FirstAttempts`] with a default configuration that `set` changes
+/// (`true`) and with it unchanged (`false`), in that order.
+fn first_attempts_with_and_without(
+    chain: &Chain,
+    name: &str,
+    what: &str,
+    set: impl Fn(&mut Config, bool),
+) -> (FirstAttempts, FirstAttempts) {
+    let run = |on: bool| {
         let mut config = Config::default();
-        config.tuning.escape_moves = escape_moves;
+        set(&mut config, on);
         let mut solver = common::solver(chain.clone(), config, edmik::Options::default());
         let mut rng = common::rng(31);
-        let mut first = 0;
+        let mut f = FirstAttempts {
+            first: 0,
+            iterations: 0,
+            no_iterations: 0,
+        };
         for _ in 0..300 {
             let goal = goal_of(chain, &chain.random_config(&mut rng));
             let sol = solver.solve(&goal);
             assert_eq!(sol.status, Status::Solved);
             verify(chain, &goal, &sol.q).unwrap();
-            first += usize::from(sol.attempts == 1);
+            f.first += usize::from(sol.attempts == 1);
+            f.iterations += sol.iterations;
+            f.no_iterations += usize::from(sol.iterations == 0);
         }
-        first
+        f
     };
-    let (with, without) = (first(true), first(false));
-    eprintln!(
-        "{name}, 300 goals: first attempts solved {with} with the escape moves, {without} without"
-    );
+    let (with, without) = (run(true), run(false));
+    eprintln!("{name}, 300 goals: {with:?} with {what}, {without:?} without");
     (with, without)
+}
+
+/// First attempts that solve of 300 goals, with the escape moves on and off.
+fn first_attempts_with_and_without_escape_moves(chain: &Chain, name: &str) -> (usize, usize) {
+    let (with, without) =
+        first_attempts_with_and_without(chain, name, "the escape moves", |c, on| {
+            c.tuning.escape_moves = on;
+        });
+    (with.first, without.first)
 }
 
 #[test]
@@ -609,12 +638,66 @@ fn ur10_first_attempts_solve_with_the_escape_moves() {
 fn redundant_first_attempts_at_a_limit_solve_more_often_with_the_escape_moves() {
     // On the redundant arms first attempts fail mostly with a joint at its
     // limit; the branch moves of the recovered angles solve some of them
-    // (measured: iiwa 14 296 with, 285 without; Panda 275, 266).
+    // (measured, with the start probe: iiwa 14 297 with, 289 without; Panda
+    // 279, 272).
     for (chain, name, gain) in [
         (common::iiwa14(), "iiwa14", 5),
         (common::panda(), "panda", 5),
     ] {
         let (with, without) = first_attempts_with_and_without_escape_moves(&chain, name);
         assert!(with >= without + gain, "{name}: {with} vs {without}");
+    }
+}
+
+#[test]
+fn starts_in_the_goals_basin_are_answered_by_their_probe_without_iterations() {
+    // A start near the goal's configuration: its probe reaches the goal
+    // (`Tuning::start_probe`), and no trust-region iteration runs; without
+    // the start probe the solve runs first.
+    let chain = common::ur10();
+    let mut rng = common::rng(7);
+    for start_probe in [true, false] {
+        let mut config = Config::default();
+        config.tuning.start_probe = start_probe;
+        let mut solver = common::solver(chain.clone(), config, edmik::Options::default());
+        for _ in 0..20 {
+            let q = chain.random_config(&mut rng);
+            let goal = goal_of(&chain, &q);
+            let start: Vec<f64> = q.iter().map(|t| t + 0.05).collect();
+            let sol = solver.solve_from(&goal, &start).unwrap();
+            assert_eq!(sol.status, Status::Solved);
+            verify(&chain, &goal, &sol.q).unwrap();
+            assert_eq!(sol.attempts, 1);
+            assert_eq!(sol.iterations == 0, start_probe, "{start_probe}: {sol:?}");
+        }
+    }
+}
+
+#[test]
+fn the_start_probe_answers_many_goals_and_loses_no_first_attempt() {
+    // The default start's own probe answers most goals outright; the rest
+    // go on to the solve as before (measured, 300 goals, answered by the
+    // probe / first attempts / iterations with and without it: UR10 264 /
+    // 300 / 113 against 300 / 394, Panda 218 / 279 / 1010 against 275 /
+    // 1390, iiwa 14 249 / 297 / 174 against 296 / 483).
+    for (chain, name) in [
+        (common::ur10(), "ur10"),
+        (common::panda(), "panda"),
+        (common::iiwa14(), "iiwa14"),
+    ] {
+        let (with, without) =
+            first_attempts_with_and_without(&chain, name, "the start probe", |c, on| {
+                c.tuning.start_probe = on;
+            });
+        assert_eq!(without.no_iterations, 0, "{name}");
+        assert!(with.no_iterations >= 60, "{name}: {with:?}");
+        assert!(
+            with.first >= without.first,
+            "{name}: {with:?} vs {without:?}"
+        );
+        assert!(
+            with.iterations < without.iterations,
+            "{name}: {with:?} vs {without:?}"
+        );
     }
 }

@@ -1014,7 +1014,11 @@ fn build_solvers(
             polish: false,
             ..config.clone()
         };
-        Some((build(&edm, &one)?, build(&config, &one)?))
+        // The stages' share: the solve and its polish, without a probe from
+        // the start (the pipeline column has it).
+        let mut edm_polish = config.clone();
+        edm_polish.tuning.start_probe = false;
+        Some((build(&edm, &one)?, build(&edm_polish, &one)?))
     } else {
         None
     };

@@ -1,6 +1,7 @@
-//! One attempt from a start: the Riemannian solve (after the goal path,
-//! where one runs), recovery, probes and polish, flips of an answer in
-//! collision, and the checks by forward kinematics, limits and parry.
+//! One attempt from a start: a probe from the start itself, then (where
+//! that does not answer) the Riemannian solve (after the goal path, where
+//! one runs), recovery, probes and polish, flips of an answer in collision,
+//! and the checks by forward kinematics, limits and parry.
 
 use nalgebra::Point3;
 
@@ -59,8 +60,10 @@ pub(super) enum Cap {
 }
 
 impl Solver {
-    /// One attempt from `self.q`: the Riemannian solve, recovery, polish and
-    /// verification, the answer left in `self.q`. With polish on, the solve
+    /// One attempt from `self.q`: a probe from it (whose answer, where valid,
+    /// ends the attempt: [`Tuning::start_probe`](super::Tuning::start_probe)),
+    /// then the Riemannian solve, recovery, polish and verification, the
+    /// answer left in `self.q`. With polish on, the solve
     /// runs in chunks of `polish_probe` iterations and hands over as soon as
     /// the recovered angles polish to a precise, verified answer. `path`:
     /// whether the solve may follow a goal path first. `cap`: how many
@@ -74,6 +77,23 @@ impl Solver {
         cap: Cap,
     ) -> (Attempt, Report) {
         let chain = &setup.chain;
+        let polish = self.setup.config.polish;
+        let goal_path = path.then(|| self.goal_path(setup, goal)).flatten();
+        // A start already in the goal's basin for polish: its probe answers
+        // (`Tuning::start_probe`), and the solve never runs.
+        if polish && goal_path.is_none() && self.setup.config.tuning.start_probe {
+            let start = self.q.clone();
+            let p = self.probe(setup, goal);
+            if p.converged {
+                let a = self.verify(setup, goal, None, 0.0, Some(p));
+                let a = self.flipped(setup, goal, a);
+                if a.failures.none() {
+                    let radius = self.setup.config.tuning.trust_region.initial_radius;
+                    return (a, Report::none(radius));
+                }
+            }
+            self.q = start;
+        }
         let kind = GoalKind::of(goal);
         let own = self.graph_for(setup, kind, obstacles);
         let graph = match &own {
@@ -89,7 +109,6 @@ impl Solver {
         let anchors = self.setup.config.anchors;
         self.q_start.clone_from(&self.q);
         let mut tr = self.setup.config.tuning.trust_region.clone();
-        let polish = self.setup.config.polish;
         let strict = tr.cost_tolerance;
         if polish {
             tr.cost_tolerance = tr
@@ -118,7 +137,7 @@ impl Solver {
         let mut total: Option<Report> = None;
         // Iterations and cost where the current stall window began.
         let mut mark = (0, f64::INFINITY);
-        if let Some((path, stages)) = path.then(|| self.goal_path(setup, goal)).flatten() {
+        if let Some((path, stages)) = goal_path {
             total = Some(self.follow(graph, chain, goal, &path, stages, &tr));
         }
         // Where another start follows, an attempt that has not converged

@@ -205,6 +205,13 @@ pub struct Tuning {
     /// stretched elbow on a UR arm then solve, and some that end at a joint
     /// limit (docs/profile.md, "Escape moves"). Default on.
     pub escape_moves: bool,
+    /// With polish on, an attempt that does not follow a goal path first
+    /// probes from its start itself, and returns that answer, with no
+    /// trust-region iteration, where it passes every check (parry's too): a
+    /// start already in the goal's basin for polish needs no point model
+    /// (docs/profile.md, "A probe from the start"). The paper table turns it
+    /// off, to time the method itself. Default on.
+    pub start_probe: bool,
     /// Where the chain's solutions for the goal are isolated,
     /// [`Solver::solve_many`](super::Solver::solve_many) ends its search once
     /// this many attempts in a row after its first answer have added none (a
@@ -285,6 +292,7 @@ impl Default for Tuning {
             flip_tolerance: 0.01,
             branch_moves: true,
             escape_moves: true,
+            start_probe: true,
             many_patience: 8,
             continuation_gate: std::f64::consts::FRAC_PI_4,
             continuation_stages: 8,

@@ -1059,13 +1059,7 @@ impl Solver {
 
     /// Sets `self.q` to the start of the branch move `m` from `q`, whose
     /// mirror is `mirrored`; false where the move does not exist.
-    fn start_move(
-        &mut self,
-        chain: &Chain,
-        q: &[f64],
-        mirrored: Option<&[f64]>,
-        m: Move,
-    ) -> bool {
+    fn start_move(&mut self, chain: &Chain, q: &[f64], mirrored: Option<&[f64]>, m: Move) -> bool {
         let base = match (m.mirrored, mirrored) {
             (false, _) => q,
             (true, Some(b)) => b,

@@ -13,14 +13,16 @@ use crate::print;
 
 /// `edmik table`: the paper's Table 1, or the free-space suite.
 pub(crate) fn table(a: TableArgs) -> edmik::Result<ExitCode> {
-    let (config, mut options) = a.pipeline.pipeline();
+    let (mut config, mut options) = a.pipeline.pipeline();
     let (mut specs, notes) = match a.suite {
         Suite::Paper => {
             // The protocol: one attempt, unless asked otherwise, and the
-            // paper's success criterion of 0.01 m and rad.
+            // paper's success criterion of 0.01 m and rad; the method itself
+            // times each goal, not a probe from the zero configuration.
             if a.pipeline.attempts.is_none() {
                 options.max_attempts = 1;
             }
+            config.tuning.start_probe = false;
             options.tolerance = edmik::Tolerance::new(0.01, 0.01);
             eval::table_rows(&a.ur10, Some(a.robots.as_path())).map_err(|e| {
                 edmik::Error::Invalid(format!(
@@ -79,6 +81,7 @@ pub(crate) fn table(a: TableArgs) -> edmik::Result<ExitCode> {
             row.trials.to_string(),
             print::pct(row.success_rate),
             print::pct(row.first_attempt_rate),
+            print::pct(row.start_probe_rate),
             format!("{:.3}", row.timing.mean_ms),
             format!("{:.3}", row.timing.median_ms),
             format!("{:.3}", row.timing.p95_ms),
@@ -96,6 +99,7 @@ pub(crate) fn table(a: TableArgs) -> edmik::Result<ExitCode> {
             "trials",
             "success%",
             "1st try%",
+            "probe%",
             "mean ms",
             "median",
             "p95",
