@@ -701,3 +701,56 @@ fn the_start_probe_answers_many_goals_and_loses_no_first_attempt() {
         );
     }
 }
+
+#[test]
+fn a_start_probe_that_lands_in_collision_is_not_the_answer() {
+    // A ball through the forearm of the goal's own configuration, and a
+    // start beside it: the start's probe reaches that configuration, in
+    // collision; the answer must be another one, clear by parry (here a
+    // flip of the probe's answer, with no trust-region iteration).
+    use edmik::collision::{CollisionModel, CollisionSettings};
+    use edmik::nalgebra::Point3;
+    let chain = common::ur10();
+    let q = [0.3, -1.2, 1.4, -0.5, 1.0, 0.2];
+    let goal = goal_of(&chain, &q);
+    let mut frames = vec![Isometry3::identity(); chain.dof() + 1];
+    chain.body_frames(&q, &mut frames);
+    let (elbow, wrist) = (frames[3].translation.vector, frames[4].translation.vector);
+    let ball = edmik::Obstacle::Sphere {
+        center: Point3::from((elbow + wrist) / 2.0),
+        radius: 0.05,
+    };
+    let mut solver = edmik::Solver::with_obstacles(
+        chain.clone(),
+        std::slice::from_ref(&ball),
+        Config::default(),
+    )
+    .unwrap();
+    // The solver's chain: its links' colliders resolved.
+    let resolved = solver.chain().clone();
+    let model = CollisionModel::new(
+        &resolved,
+        std::slice::from_ref(&ball),
+        &CollisionSettings::default(),
+    );
+    let clearance = |q: &[f64]| {
+        let mut f = vec![Isometry3::identity(); resolved.dof() + 1];
+        resolved.body_frames(q, &mut f);
+        model.clearance(&resolved, &f).unwrap().distance
+    };
+    assert!(clearance(&q) < 0.0, "the goal's own configuration collides");
+    let start: Vec<f64> = q.iter().map(|t| t + 0.01).collect();
+    let sol = solver.solve_from(&goal, &start).unwrap();
+    assert_eq!(sol.status, Status::Solved);
+    verify(&chain, &goal, &sol.q).unwrap();
+    assert!(clearance(&sol.q) >= 0.0, "{sol:?}");
+    let moved = sol
+        .q
+        .iter()
+        .zip(&q)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(moved > 0.1, "{sol:?}");
+    // A flip of the probe's answer is clear: the attempt ends there.
+    assert_eq!((sol.attempts, sol.iterations), (1, 0), "{sol:?}");
+}
