@@ -434,6 +434,7 @@ fn solutions_serialize_to_the_cli_json_fields() {
         "cost",
         "polish_steps",
         "warm",
+        "start_probe",
         "time_ms",
         "seed",
     ] {
@@ -577,8 +578,8 @@ struct FirstAttempts {
     first: usize,
     /// Trust-region iterations, summed.
     iterations: usize,
-    /// Goals answered without any iteration (the start's probe).
-    no_iterations: usize,
+    /// Goals answered by the first attempt's probe from its start.
+    probed: usize,
 }
 
 /// [`FirstAttempts`] with a default configuration that `set` changes
@@ -597,7 +598,7 @@ fn first_attempts_with_and_without(
         let mut f = FirstAttempts {
             first: 0,
             iterations: 0,
-            no_iterations: 0,
+            probed: 0,
         };
         for _ in 0..300 {
             let goal = goal_of(chain, &chain.random_config(&mut rng));
@@ -606,7 +607,9 @@ fn first_attempts_with_and_without(
             verify(chain, &goal, &sol.q).unwrap();
             f.first += usize::from(sol.attempts == 1);
             f.iterations += sol.iterations;
-            f.no_iterations += usize::from(sol.iterations == 0);
+            f.probed += usize::from(sol.start_probe && sol.attempts == 1);
+            // Such an answer came from no trust-region iteration.
+            assert!(!sol.start_probe || sol.attempts > 1 || sol.iterations == 0);
         }
         f
     };
@@ -668,7 +671,8 @@ fn starts_in_the_goals_basin_are_answered_by_their_probe_without_iterations() {
             assert_eq!(sol.status, Status::Solved);
             verify(&chain, &goal, &sol.q).unwrap();
             assert_eq!(sol.attempts, 1);
-            assert_eq!(sol.iterations == 0, start_probe, "{start_probe}: {sol:?}");
+            assert_eq!(sol.start_probe, start_probe, "{sol:?}");
+            assert_eq!(sol.iterations == 0, start_probe, "{sol:?}");
         }
     }
 }
@@ -689,8 +693,8 @@ fn the_start_probe_answers_many_goals_and_loses_no_first_attempt() {
             first_attempts_with_and_without(&chain, name, "the start probe", |c, on| {
                 c.tuning.start_probe = on;
             });
-        assert_eq!(without.no_iterations, 0, "{name}");
-        assert!(with.no_iterations >= 60, "{name}: {with:?}");
+        assert_eq!(without.probed, 0, "{name}");
+        assert!(with.probed >= 60, "{name}: {with:?}");
         assert!(
             with.first >= without.first,
             "{name}: {with:?} vs {without:?}"
@@ -753,4 +757,5 @@ fn a_start_probe_that_lands_in_collision_is_not_the_answer() {
     assert!(moved > 0.1, "{sol:?}");
     // A flip of the probe's answer is clear: the attempt ends there.
     assert_eq!((sol.attempts, sol.iterations), (1, 0), "{sol:?}");
+    assert!(sol.start_probe, "{sol:?}");
 }

@@ -182,7 +182,7 @@ pub fn run_row(
         if sol.status == Status::Solved {
             solved += 1;
             first += (sol.attempts == 1) as usize;
-            probed += (sol.iterations == 0) as usize;
+            probed += (sol.start_probe && sol.attempts == 1) as usize;
             max_pe = max_pe.max(sol.position_error);
             max_oe = max_oe.max(sol.orientation_error);
         }

@@ -25,6 +25,9 @@ pub(super) struct Attempt {
     pub(super) report: Option<Report>,
     pub(super) residual: f64,
     pub(super) polish: Option<PolishReport>,
+    /// Whether it is the answer of the probe from the attempt's start (or
+    /// a flip of it), with no trust-region solve.
+    pub(super) start_probe: bool,
 }
 
 impl Attempt {
@@ -60,14 +63,16 @@ pub(super) enum Cap {
 }
 
 impl Solver {
-    /// One attempt from `self.q`: a probe from it (whose answer, where valid,
-    /// ends the attempt: [`Tuning::start_probe`](super::Tuning::start_probe)),
-    /// then the Riemannian solve, recovery, polish and verification, the
-    /// answer left in `self.q`. With polish on, the solve
+    /// One attempt from `self.q`: where `probe_start`, a probe from it (whose
+    /// answer, where valid, ends the attempt:
+    /// [`Tuning::start_probe`](super::Tuning::start_probe)), then the
+    /// Riemannian solve, recovery, polish and verification, the answer left
+    /// in `self.q`. With polish on, the solve
     /// runs in chunks of `polish_probe` iterations and hands over as soon as
     /// the recovered angles polish to a precise, verified answer. `path`:
     /// whether the solve may follow a goal path first. `cap`: how many
-    /// iterations it may spend where another start follows.
+    /// iterations it may spend where another start follows. `probe_start`:
+    /// false where the caller has just polished from the same start.
     pub(super) fn attempt(
         &mut self,
         setup: &Setup,
@@ -75,19 +80,23 @@ impl Solver {
         obstacles: bool,
         path: bool,
         cap: Cap,
+        probe_start: bool,
     ) -> (Attempt, Report) {
         let chain = &setup.chain;
         let polish = self.setup.config.polish;
         let goal_path = path.then(|| self.goal_path(setup, goal)).flatten();
         // A start already in the goal's basin for polish: its probe answers
-        // (`Tuning::start_probe`), and the solve never runs.
-        if polish && goal_path.is_none() && self.setup.config.tuning.start_probe {
+        // (`Tuning::start_probe`), and the solve never runs. Not where the
+        // caller has just polished from this start.
+        let start_probe = self.setup.config.tuning.start_probe;
+        if polish && probe_start && goal_path.is_none() && start_probe {
             let start = self.q.clone();
             let p = self.probe(setup, goal);
             if p.converged {
                 let a = self.verify(setup, goal, None, 0.0, Some(p));
-                let a = self.flipped(setup, goal, a);
+                let mut a = self.flipped(setup, goal, a);
                 if a.failures.none() {
+                    a.start_probe = true;
                     let radius = self.setup.config.tuning.trust_region.initial_radius;
                     return (a, Report::none(radius));
                 }
@@ -571,6 +580,7 @@ impl Solver {
             report,
             residual,
             polish,
+            start_probe: false,
         }
     }
 }

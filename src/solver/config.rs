@@ -104,7 +104,8 @@ impl Config {
 /// pose before they solve for the goal itself.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Continuation {
-    /// None: every attempt solves for the goal straight away.
+    /// None: every attempt solves for the goal straight away (after its
+    /// probe from the start, [`Tuning::start_probe`]).
     Off,
     /// Revolute arms with more joints than the goal constrains (the Panda and
     /// the KUKA iiwa 14 with pose goals, any arm of four or more joints with
@@ -140,7 +141,8 @@ pub struct Tuning {
     pub polish_handoff: f64,
     /// With polish on, probe (recover and polish cheaply) every this many
     /// trust-region iterations in free space and stop once a probe gives a
-    /// precise answer (0: only at the end). Default 1.
+    /// precise answer (0: only at the end; the probe from the start,
+    /// [`Tuning::start_probe`], runs either way). Default 1.
     pub polish_probe: usize,
     /// `polish_probe` among obstacles. Default 2.
     pub polish_probe_among_obstacles: usize,

@@ -13,7 +13,8 @@
 //!
 //! Files: [`config`](self) (options and tuning), `solution` (what a solve
 //! answers), `starts` (first starts, the start pool, random restarts),
-//! `attempt` (one attempt: solve, recover, polish, flips, verify), `path`
+//! `attempt` (one attempt: a probe from its start, then solve, recover,
+//! polish, flips, verify), `path`
 //! (Cartesian paths: [`Solver::path`]); this file holds the solver and its
 //! restart loop.
 
@@ -746,7 +747,11 @@ impl Solver {
                 (true, false) => Cap::Attempt(1),
                 (true, true) => Cap::Explore,
             };
-            let (a, report) = self.attempt(&setup, goal, with_obstacles, path, cap);
+            // A warm start's first attempt, and `nearest`'s where the
+            // reference is its start, begin where polish has just run.
+            let polished = warm || (nearest && reference.as_slice() == start);
+            let probe_start = !(attempts == 1 && polished && self.setup.config.polish);
+            let (a, report) = self.attempt(&setup, goal, with_obstacles, path, cap, probe_start);
             iterations += report.iterations;
             inner += report.inner_iterations;
             let k = if setup.obstacles.is_empty() {
@@ -1175,6 +1180,7 @@ impl Solver {
             cost: f64::NAN,
             polish: None,
             warm: false,
+            start_probe: false,
             time: std::time::Duration::ZERO,
             setup_time: std::time::Duration::ZERO,
             seed: self.options.seed,
@@ -1187,6 +1193,7 @@ impl Solver {
         sol.recovery_residual = a.residual;
         sol.cost = a.report.map_or(0.0, |r| r.cost);
         sol.polish = a.polish;
+        sol.start_probe = a.start_probe;
     }
 
     /// [`Solver::distance`] with each difference taken up to whole turns,

@@ -659,7 +659,8 @@ impl Solver {
             }
             self.q.copy_from_slice(q_from);
             self.clamp(chain);
-            (a, _) = self.attempt(setup, &goal, false, false, Cap::Off);
+            // Polish from `q_from` failed just now: no probe from it again.
+            (a, _) = self.attempt(setup, &goal, false, false, Cap::Off, false);
         }
         if !a.failures.none() {
             if let Some(joint) = limit {

@@ -129,7 +129,8 @@ pub struct Solution {
     /// Smallest clearance of the best attempt and between what (`None`
     /// without obstacles).
     pub clearance: Option<Clearance>,
-    /// Largest misfit of a body in the recovery, metres.
+    /// Largest misfit of a body in the recovery, metres (0 where no
+    /// Riemannian solve produced the answer: `warm`, `start_probe`).
     pub recovery_residual: f64,
     /// Attempts made.
     pub attempts: usize,
@@ -139,12 +140,18 @@ pub struct Solution {
     pub iterations: usize,
     /// Inner (conjugate-gradient) iterations over all attempts.
     pub inner_iterations: usize,
-    /// Final cost of the best attempt's Riemannian solve (model units).
+    /// Final cost of the best attempt's Riemannian solve (model units; 0
+    /// where none produced the answer: `warm`, `start_probe`).
     pub cost: f64,
     /// What polish did on the best attempt, if it ran.
     pub polish: Option<PolishReport>,
-    /// Whether the answer came from polishing the start alone (warm start).
+    /// Whether the answer came from polishing the previous answer alone
+    /// ([`Solver::track`](super::Solver::track)'s warm start).
     pub warm: bool,
+    /// Whether the answer came from an attempt's probe from its start (or a
+    /// flip of that), with no Riemannian solve
+    /// ([`Tuning::start_probe`](super::Tuning::start_probe)).
+    pub start_probe: bool,
     /// Wall-clock time of the whole solve, one-time setup excluded.
     pub time: Duration,
     /// One-time setup this solve did first, outside its clock and budget:
@@ -193,6 +200,7 @@ impl Serialize for Solution {
             cost: Option<f64>,
             polish_steps: Option<usize>,
             warm: bool,
+            start_probe: bool,
             time_ms: f64,
             setup_ms: f64,
             seed: u64,
@@ -220,6 +228,7 @@ impl Serialize for Solution {
             cost: finite(self.cost),
             polish_steps: self.polish.map(|p| p.steps),
             warm: self.warm,
+            start_probe: self.start_probe,
             time_ms: self.time.as_secs_f64() * 1e3,
             setup_ms: self.setup_time.as_secs_f64() * 1e3,
             seed: self.seed,

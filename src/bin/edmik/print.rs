@@ -128,6 +128,8 @@ pub(crate) fn solution(solver: &Solver, label: &str, sol: &Solution) {
         sol.attempts,
         if sol.warm {
             " (warm start: polish only)"
+        } else if sol.start_probe {
+            " (probe from the start)"
         } else {
             ""
         },
