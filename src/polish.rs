@@ -554,11 +554,8 @@ impl Polisher {
     /// Whether `self.step` satisfies every inequality strictly.
     fn strictly_feasible(&self) -> bool {
         let n = self.dof;
-        let in_box = self
-            .step
-            .iter()
-            .zip(self.lo.iter().zip(&self.hi))
-            .all(|(&s, (&lo, &hi))| lo < s && s < hi);
+        let step = self.step.as_slice();
+        let in_box = (0..n).all(|i| self.lo[i] < step[i] && step[i] < self.hi[i]);
         in_box
             && self
                 .rows

@@ -746,12 +746,14 @@ impl Chain {
         out: &mut Matrix6xX<f64>,
     ) {
         assert_eq!(out.ncols(), self.dof());
-        out.fill(0.0);
-        for j in 0..body.min(self.dof()) {
+        let moving = body.min(self.dof());
+        // Column-major, six entries a joint, written in place.
+        let (cols, rest) = out.as_mut_slice().split_at_mut(6 * moving);
+        rest.fill(0.0);
+        for (j, col) in cols.chunks_exact_mut(6).enumerate() {
             let (o, w) = self.joint_axis(frames, j);
             let v = w.cross(&(point - o));
-            out.fixed_view_mut::<3, 1>(0, j).copy_from(&v);
-            out.fixed_view_mut::<3, 1>(3, j).copy_from(&w);
+            col.copy_from_slice(&[v.x, v.y, v.z, w.x, w.y, w.z]);
         }
     }
 
