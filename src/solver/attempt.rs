@@ -63,7 +63,7 @@ pub(super) enum Cap {
 }
 
 impl Solver {
-    /// One attempt from `self.q`: where `probe_start`, a probe from it (whose
+    /// One attempt from `self.q`: unless `start_polished`, a probe from it (whose
     /// answer, where valid, ends the attempt:
     /// [`Tuning::start_probe`](super::Tuning::start_probe)), then the
     /// Riemannian solve, recovery, polish and verification, the answer left
@@ -71,8 +71,8 @@ impl Solver {
     /// runs in chunks of `polish_probe` iterations and hands over as soon as
     /// the recovered angles polish to a precise, verified answer. `path`:
     /// whether the solve may follow a goal path first. `cap`: how many
-    /// iterations it may spend where another start follows. `probe_start`:
-    /// false where the caller has just polished from the same start.
+    /// iterations it may spend where another start follows. `start_polished`:
+    /// whether the caller has just polished from this start.
     pub(super) fn attempt(
         &mut self,
         setup: &Setup,
@@ -80,7 +80,7 @@ impl Solver {
         obstacles: bool,
         path: bool,
         cap: Cap,
-        probe_start: bool,
+        start_polished: bool,
     ) -> (Attempt, Report) {
         let chain = &setup.chain;
         let polish = self.setup.config.polish;
@@ -89,17 +89,12 @@ impl Solver {
         // (`Tuning::start_probe`), and the solve never runs. Not where the
         // caller has just polished from this start.
         let start_probe = self.setup.config.tuning.start_probe;
-        if polish && probe_start && goal_path.is_none() && start_probe {
+        if polish && !start_polished && goal_path.is_none() && start_probe {
             let start = self.q.clone();
-            let p = self.probe(setup, goal);
-            if p.converged {
-                let a = self.verify(setup, goal, None, 0.0, Some(p));
-                let mut a = self.flipped(setup, goal, a);
-                if a.failures.none() {
-                    a.start_probe = true;
-                    let radius = self.setup.config.tuning.trust_region.initial_radius;
-                    return (a, Report::none(radius));
-                }
+            if let Some(mut a) = self.probe_answer(setup, goal, None, 0.0) {
+                a.start_probe = true;
+                let radius = self.setup.config.tuning.trust_region.initial_radius;
+                return (a, Report::none(radius));
             }
             self.q = start;
         }
@@ -379,17 +374,32 @@ impl Solver {
                 continue;
             }
             self.clamp(chain);
-            let p = self.probe(setup, goal);
-            if p.converged {
-                let a = self.verify(setup, goal, Some(sum), residual, Some(p));
-                let a = self.flipped(setup, goal, a);
-                if a.failures.none() {
-                    return Some(a);
-                }
+            if let Some(a) = self.probe_answer(setup, goal, Some(sum), residual) {
+                return Some(a);
             }
         }
         self.q = answer;
         None
+    }
+
+    /// A probe from `self.q` and, where it converges, its answer verified
+    /// (with `report` and `residual` of the solve before it), or the clear
+    /// flip of one that only collides: `Some` where that passes every
+    /// check, left in `self.q`.
+    fn probe_answer(
+        &mut self,
+        setup: &Setup,
+        goal: &Goal,
+        report: Option<Report>,
+        residual: f64,
+    ) -> Option<Attempt> {
+        let p = self.probe(setup, goal);
+        if !p.converged {
+            return None;
+        }
+        let a = self.verify(setup, goal, report, residual, Some(p));
+        let a = self.flipped(setup, goal, a);
+        a.failures.none().then_some(a)
     }
 
     /// An answer `a` (in `self.q`) that reaches the goal but collides: the

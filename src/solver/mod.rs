@@ -750,8 +750,8 @@ impl Solver {
             // A warm start's first attempt, and `nearest`'s where the
             // reference is its start, begin where polish has just run.
             let polished = warm || (nearest && reference.as_slice() == start);
-            let probe_start = !(attempts == 1 && polished && self.setup.config.polish);
-            let (a, report) = self.attempt(&setup, goal, with_obstacles, path, cap, probe_start);
+            let start_polished = attempts == 1 && polished;
+            let (a, report) = self.attempt(&setup, goal, with_obstacles, path, cap, start_polished);
             iterations += report.iterations;
             inner += report.inner_iterations;
             let k = if setup.obstacles.is_empty() {

@@ -660,7 +660,7 @@ impl Solver {
             self.q.copy_from_slice(q_from);
             self.clamp(chain);
             // Polish from `q_from` failed just now: no probe from it again.
-            (a, _) = self.attempt(setup, &goal, false, false, Cap::Off, false);
+            (a, _) = self.attempt(setup, &goal, false, false, Cap::Off, true);
         }
         if !a.failures.none() {
             if let Some(joint) = limit {
