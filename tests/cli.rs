@@ -48,6 +48,7 @@ fn table_json_has_the_documented_fields() {
             "mean_attempts",
             "first_attempt_rate",
             "start_probe_rate",
+            "pool_probe_rate",
             "start",
             "max_position_error",
             "max_orientation_error",
@@ -59,6 +60,7 @@ fn table_json_has_the_documented_fields() {
         assert_eq!(r["first_attempt_rate"], r["success_rate"]);
         // The method itself, not a probe from the start.
         assert_eq!(r["start_probe_rate"], 0.0);
+        assert_eq!(r["pool_probe_rate"], 0.0);
         assert!(r["paper_success_rate"].is_number() && r["paper_mean_ms"].is_number());
         let s = r["success_rate"].as_f64().unwrap();
         assert!((0.0..=1.0).contains(&s));
@@ -353,7 +355,12 @@ fn a_rows_goals_do_not_depend_on_the_other_rows() {
 #[test]
 fn attempts_and_time_budget_override_the_scenes_options() {
     let run = |extra: &[&str]| {
-        let mut args = vec!["batch", "scenes/ur10-cube.toml", "--no-ablation", "--json"];
+        let mut args = vec![
+            "batch",
+            "scenes/ur10-icosahedron.toml",
+            "--no-ablation",
+            "--json",
+        ];
         args.extend_from_slice(extra);
         let (code, out, err) = edmik(&args);
         assert_eq!(code, 0, "{err}");
@@ -389,7 +396,8 @@ fn attempts_and_threads_of_zero_are_bad_input() {
 
 #[test]
 fn free_space_rows_count_first_attempts_apart_from_restarts() {
-    // The project's Panda: about one goal in eight needs a restart.
+    // The project's Panda: about one goal in five hundred needs a restart
+    // (measured: first attempts 99.8 % of 1000 goals).
     let (code, out, err) = edmik(&[
         "table",
         "--suite",
@@ -399,7 +407,7 @@ fn free_space_rows_count_first_attempts_apart_from_restarts() {
         "--rows",
         "panda",
         "--trials",
-        "60",
+        "1000",
         "--attempts",
         "5",
         "--json",
@@ -419,7 +427,7 @@ fn free_space_rows_count_first_attempts_apart_from_restarts_on_the_puma560() {
         "--rows",
         "puma560",
         "--trials",
-        "60",
+        "400",
         "--attempts",
         "5",
         "--json",
@@ -436,7 +444,8 @@ fn check_first_attempts(row: &serde_json::Value) {
         row["success_rate"].as_f64().unwrap(),
     );
     let attempts = row["mean_attempts"].as_f64().unwrap();
-    // The PUMA 560 needs a restart for about one goal in six.
+    // Some goals need a restart (measured: PUMA 560 first attempts 99.5 %
+    // of 400 goals, Panda 99.8 % of 1000).
     assert!(attempts > 1.0, "{row}");
     assert!(first < success, "{row}");
     // A success here is precise.

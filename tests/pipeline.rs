@@ -122,8 +122,38 @@ fn random_goals_of_bundled_scenes_are_solved_and_verified() {
 }
 
 #[test]
+fn pool_probe_answers_among_obstacles_pass_every_check() {
+    // The first attempt's probes from start-pool entries (`Tuning::pool_probes`)
+    // answer some goals of the obstacle scenes before any solve (measured:
+    // 137 answers, 30 goals a scene); each is checked here by forward
+    // kinematics, the limits and parry.
+    let mut pooled = 0;
+    for path in bundled() {
+        let scene = Scene::load(&path).unwrap();
+        let Some(rg) = scene.random_goals else {
+            continue;
+        };
+        if scene.obstacles.is_empty() {
+            continue;
+        }
+        let solver = solver_for(&scene, pipeline(&scene));
+        let goals = eval::random_goals(&solver, 30, rg.seed, 200_000);
+        let sols = solve_all(&solver, &goals, 0, 1);
+        for (goal, sol) in goals.iter().zip(&sols) {
+            if sol.status == Status::Solved && sol.pool_probe.is_some() {
+                assert_eq!((sol.attempts, sol.iterations), (1, 0), "{}", scene.name);
+                check(&scene, &solver, goal, sol);
+                pooled += 1;
+            }
+        }
+    }
+    eprintln!("{pooled} answers of pool probes");
+    assert!(pooled >= 20, "{pooled} answers of pool probes");
+}
+
+#[test]
 fn same_seed_same_answers_single_or_multi_threaded() {
-    let scene = Scene::load("scenes/ur10-octahedron.toml").unwrap();
+    let scene = Scene::load("scenes/ur10-icosahedron.toml").unwrap();
     let settings = pipeline(&scene);
     // A new solver for each run, so that the start pool is also drawn anew
     // (on whichever thread restarts first).
@@ -281,6 +311,9 @@ fn an_answer_in_collision_gets_its_elbow_flipped() {
     for flips in [true, false] {
         let mut config = Config::default();
         config.tuning.flips = flips;
+        // The flips alone: no probes from the start pool, which find a
+        // clear answer elsewhere.
+        config.tuning.pool_probes = 0;
         let mut solver =
             common::solver_among(chain.clone(), &obstacles, config, common::attempts(1));
         let free = solver.clearance(&clear).unwrap().distance;
@@ -312,9 +345,11 @@ fn the_stall_ratio_among_obstacles_applies_there_only() {
     }];
     let mut eager = Config::default();
     eager.tuning.stall_ratio_among_obstacles = f64::MIN_POSITIVE;
-    // Without the escape moves, which would solve most stalled attempts
-    // and leave none that needs a second attempt to show the stalls.
+    // Without the escape moves and the pool probes, which would solve most
+    // goals before or after a stall and leave none that needs a second
+    // attempt to show the stalls.
     eager.tuning.escape_moves = false;
+    eager.tuning.pool_probes = 0;
     let t = &eager.tuning;
     let per_attempt = 2 * (t.stall_window + t.polish_probe_among_obstacles);
     let five = common::attempts(5);
@@ -322,6 +357,7 @@ fn the_stall_ratio_among_obstacles_applies_there_only() {
     let mut free_eager = common::solver(chain.clone(), eager, five.clone());
     let mut plain = Config::default();
     plain.tuning.escape_moves = false;
+    plain.tuning.pool_probes = 0;
     let mut free = common::solver(chain.clone(), plain, five);
     let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(5);
     let mut stalled = 0;

@@ -164,12 +164,13 @@ fn the_default_start_is_within_limits_and_beats_the_zero_configuration() {
     // On the Panda, one attempt from the zero configuration without the goal
     // path ends in a local minimum on about one goal in five; from the
     // default start (the candidate closest to the goal, facing it) on fewer
-    // than one in ten.
+    // than one in ten. The start alone: no probes from the start pool.
     let chain = common::panda();
-    let no_path = Config {
+    let mut no_path = Config {
         continuation: Continuation::Off,
         ..Config::default()
     };
+    no_path.tuning.pool_probes = 0;
     let mut solver = common::solver(chain.clone(), no_path, common::attempts(1));
     let mut rng = common::rng(11);
     let (mut from_zero, mut from_default) = (0, 0);
@@ -202,7 +203,8 @@ fn the_goal_path_takes_the_panda_round_from_its_zero_configuration() {
     // whole arm must swing round to goals behind it, which the direct solve
     // often does not; following the goal path from the start's tip pose, it
     // does. Goals whose tip must turn less than the gate about the first
-    // axis take no path, so those solve alike.
+    // axis take no path, so those solve alike. No probes from the start
+    // pool, which would answer most goals from elsewhere without the path.
     let chain = common::panda();
     let mut rng = common::rng(5);
     let trials = 200;
@@ -210,10 +212,11 @@ fn the_goal_path_takes_the_panda_round_from_its_zero_configuration() {
         .map(|_| goal_of(&chain, &chain.random_config(&mut rng)))
         .collect();
     let solved = |continuation| {
-        let config = Config {
+        let mut config = Config {
             continuation,
             ..Config::default()
         };
+        config.tuning.pool_probes = 0;
         let mut solver = common::solver(chain.clone(), config, common::attempts(1));
         let mut solved = 0;
         for goal in &goals {
@@ -261,10 +264,11 @@ fn an_attempt_that_another_follows_gets_a_few_iterations_each_restart_twice_as_m
     let chain = common::ur10();
     let cap = Config::default().tuning.attempt_iterations;
     assert!(cap > 0, "the cap is on by default");
-    // Without the escape moves, which solve nearly every first attempt on
-    // the UR10 and would leave no restart to bound.
+    // Without the escape moves and the pool probes, which solve nearly
+    // every first attempt on the UR10 and would leave no restart to bound.
     let mut config = Config::default();
     config.tuning.escape_moves = false;
+    config.tuning.pool_probes = 0;
     let mut capped = common::solver(chain.clone(), config.clone(), common::attempts(50));
     let mut lone = common::solver(chain.clone(), config, common::attempts(1));
     let mut rng = common::rng(31);
@@ -435,6 +439,7 @@ fn solutions_serialize_to_the_cli_json_fields() {
         "polish_steps",
         "warm",
         "start_probe",
+        "pool_probe",
         "time_ms",
         "seed",
     ] {
@@ -530,11 +535,13 @@ fn ur10_probes_with_the_wider_step_need_fewer_iterations() {
     // A probe far from the answer walks at its trust radius: on a chain with
     // isolated solutions, `Tuning::probe_trust_radius` (wider than polish's)
     // hands over sooner. One attempt from the zero configuration each, as
-    // in the paper's protocol.
+    // in the paper's protocol, and no probes from the start pool (which
+    // answer these goals before any solve).
     let chain = common::ur10();
     let work = |probe_trust_radius: f64| {
         let mut config = Config::default();
         config.tuning.probe_trust_radius = probe_trust_radius;
+        config.tuning.pool_probes = 0;
         let mut solver = common::solver(chain.clone(), config, common::attempts(1));
         let mut rng = common::rng(21);
         let zero = vec![0.0; chain.dof()];
@@ -580,6 +587,8 @@ struct FirstAttempts {
     iterations: usize,
     /// Goals answered by the first attempt's probe from its start.
     probed: usize,
+    /// Goals answered by the first attempt's probes from start-pool entries.
+    pooled: usize,
 }
 
 /// [`FirstAttempts`] with a default configuration that `set` changes
@@ -599,6 +608,7 @@ fn first_attempts_with_and_without(
             first: 0,
             iterations: 0,
             probed: 0,
+            pooled: 0,
         };
         for _ in 0..300 {
             let goal = goal_of(chain, &chain.random_config(&mut rng));
@@ -608,8 +618,12 @@ fn first_attempts_with_and_without(
             f.first += usize::from(sol.attempts == 1);
             f.iterations += sol.iterations;
             f.probed += usize::from(sol.start_probe && sol.attempts == 1);
-            // Such an answer came from no trust-region iteration.
+            f.pooled += usize::from(sol.pool_probe.is_some() && sol.attempts == 1);
+            // Such answers came from no trust-region iteration, and a pool
+            // probe's from the first attempt alone.
             assert!(!sol.start_probe || sol.attempts > 1 || sol.iterations == 0);
+            assert!(sol.pool_probe.is_none() || (sol.attempts, sol.iterations) == (1, 0));
+            assert!(!(sol.start_probe && sol.pool_probe.is_some()));
         }
         f
     };
@@ -618,11 +632,14 @@ fn first_attempts_with_and_without(
     (with, without)
 }
 
-/// First attempts that solve of 300 goals, with the escape moves on and off.
+/// First attempts that solve of 300 goals, with the escape moves on and off
+/// (and no pool probes, which answer many of these goals before the solve
+/// whose end the escape moves start from).
 fn first_attempts_with_and_without_escape_moves(chain: &Chain, name: &str) -> (usize, usize) {
     let (with, without) =
         first_attempts_with_and_without(chain, name, "the escape moves", |c, on| {
             c.tuning.escape_moves = on;
+            c.tuning.pool_probes = 0;
         });
     (with.first, without.first)
 }
@@ -680,10 +697,10 @@ fn starts_in_the_goals_basin_are_answered_by_their_probe_without_iterations() {
 #[test]
 fn the_start_probe_answers_many_goals_and_loses_no_first_attempt() {
     // The default start's own probe answers most goals outright; the rest
-    // go on to the solve as before (measured, 300 goals, answered by the
-    // probe / first attempts / iterations with and without it: UR10 264 /
-    // 300 / 113 against 300 / 394, Panda 218 / 279 / 1010 against 275 /
-    // 1390, iiwa 14 249 / 297 / 174 against 296 / 483).
+    // go on to the solve as before (measured, 300 goals, no pool probes,
+    // answered by the probe / first attempts / iterations with and without
+    // it: UR10 264 / 300 / 113 against 300 / 394, Panda 218 / 279 / 1010
+    // against 275 / 1390, iiwa 14 249 / 297 / 174 against 296 / 483).
     for (chain, name) in [
         (common::ur10(), "ur10"),
         (common::panda(), "panda"),
@@ -692,11 +709,44 @@ fn the_start_probe_answers_many_goals_and_loses_no_first_attempt() {
         let (with, without) =
             first_attempts_with_and_without(&chain, name, "the start probe", |c, on| {
                 c.tuning.start_probe = on;
+                c.tuning.pool_probes = 0;
             });
         assert_eq!(without.probed, 0, "{name}");
         assert!(with.probed >= 60, "{name}: {with:?}");
         assert!(
             with.first >= without.first,
+            "{name}: {with:?} vs {without:?}"
+        );
+        assert!(
+            with.iterations < without.iterations,
+            "{name}: {with:?} vs {without:?}"
+        );
+    }
+}
+
+#[test]
+fn pool_probes_answer_first_attempts_that_the_start_misses() {
+    // Where the start's own probe finds no answer, the first attempt probes
+    // from the pool entries nearest the goal (`Tuning::pool_probes`) before
+    // its solve: most of the goals its solve would miss are answered there,
+    // with no trust-region iteration (measured, 300 goals, first attempts /
+    // answered by a pool probe / iterations, with and without: Panda 297 /
+    // 77 / 392 against 279 / 0 / 1010, iiwa 14 299 / 50 / 12 against 297 /
+    // 0 / 174).
+    for (chain, name, gain) in [
+        (common::panda(), "panda", 10),
+        (common::iiwa14(), "iiwa14", 1),
+    ] {
+        let (with, without) =
+            first_attempts_with_and_without(&chain, name, "the pool probes", |c, on| {
+                if !on {
+                    c.tuning.pool_probes = 0;
+                }
+            });
+        assert_eq!(without.pooled, 0, "{name}");
+        assert!(with.pooled >= 30, "{name}: {with:?}");
+        assert!(
+            with.first >= without.first + gain,
             "{name}: {with:?} vs {without:?}"
         );
         assert!(

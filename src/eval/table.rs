@@ -42,6 +42,10 @@ pub struct Row {
     /// start, before any trust-region iteration (0 … 1; see
     /// [`Tuning::start_probe`](crate::Tuning::start_probe)).
     pub start_probe_rate: f64,
+    /// Fraction of trials answered by the first attempt's probes from the
+    /// start pool's entries, before any trust-region iteration (0 … 1; see
+    /// [`Tuning::pool_probes`](crate::Tuning::pool_probes)).
+    pub pool_probe_rate: f64,
     /// Where each trial's first attempt started: `zero` or `default`.
     pub start: Start,
     /// Largest position error among successes, metres.
@@ -149,7 +153,8 @@ pub fn run_row(
     let mut solver = build(&spec.chain)?;
     let mut failed = None;
     let mut times = Vec::with_capacity(trials);
-    let (mut solved, mut iterations, mut attempts, mut first, mut probed) = (0, 0, 0, 0, 0);
+    let (mut solved, mut iterations, mut attempts, mut first) = (0, 0, 0, 0);
+    let (mut probed, mut pooled) = (0, 0);
     let (mut max_pe, mut max_oe) = (0.0f64, 0.0f64);
     for_each_trial(spec, trials, seed, |chain, new_limits, goal| {
         if failed.is_some() {
@@ -183,6 +188,7 @@ pub fn run_row(
             solved += 1;
             first += (sol.attempts == 1) as usize;
             probed += (sol.start_probe && sol.attempts == 1) as usize;
+            pooled += (sol.pool_probe.is_some() && sol.attempts == 1) as usize;
             max_pe = max_pe.max(sol.position_error);
             max_oe = max_oe.max(sol.orientation_error);
         }
@@ -204,6 +210,7 @@ pub fn run_row(
         mean_attempts: attempts as f64 / trials.max(1) as f64,
         first_attempt_rate: first as f64 / trials.max(1) as f64,
         start_probe_rate: probed as f64 / trials.max(1) as f64,
+        pool_probe_rate: pooled as f64 / trials.max(1) as f64,
         start,
         max_position_error: max_pe,
         max_orientation_error: max_oe,

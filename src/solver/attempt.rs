@@ -28,6 +28,36 @@ pub(super) struct Attempt {
     /// Whether it is the answer of the probe from the attempt's start (or
     /// a flip of it), with no trust-region solve.
     pub(super) start_probe: bool,
+    /// The rank (0: nearest the goal) of the start-pool entry whose probe
+    /// gave this answer (or a flip of it), with no trust-region solve.
+    pub(super) pool_probe: Option<usize>,
+}
+
+/// The probes an attempt makes before its solve; the first answer of one
+/// that passes every check ends the attempt (but see [`PoolProbes::Keep`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Probes {
+    /// From the start ([`Tuning::start_probe`](super::Tuning::start_probe));
+    /// not where the caller has just polished from it.
+    pub(super) start: bool,
+    /// Then from the start pool's entries nearest the goal
+    /// ([`Tuning::pool_probes`](super::Tuning::pool_probes)): a search's
+    /// first attempt.
+    pub(super) pool: PoolProbes,
+}
+
+/// Whether an attempt probes from the start pool, and what its answer does.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) enum PoolProbes {
+    /// No probes from the pool.
+    Off,
+    /// The first answer that passes every check is the attempt's.
+    Answer,
+    /// The first such answer goes to `Solver::pool_kept` and the attempt
+    /// goes on to its solve: `nearest` holds the answer `fast` returns
+    /// among its candidates, while its own first answer, whose branches it
+    /// compares, comes from its start's basin.
+    Keep,
 }
 
 impl Attempt {
@@ -63,16 +93,13 @@ pub(super) enum Cap {
 }
 
 impl Solver {
-    /// One attempt from `self.q`: unless `start_polished`, a probe from it (whose
-    /// answer, where valid, ends the attempt:
-    /// [`Tuning::start_probe`](super::Tuning::start_probe)), then the
-    /// Riemannian solve, recovery, polish and verification, the answer left
-    /// in `self.q`. With polish on, the solve
+    /// One attempt from `self.q`: its `probes` (whose answer, where valid,
+    /// ends the attempt: [`Probes`]), then the Riemannian solve, recovery,
+    /// polish and verification, the answer left in `self.q`. With polish on, the solve
     /// runs in chunks of `polish_probe` iterations and hands over as soon as
     /// the recovered angles polish to a precise, verified answer. `path`:
     /// whether the solve may follow a goal path first. `cap`: how many
-    /// iterations it may spend where another start follows. `start_polished`:
-    /// whether the caller has just polished from this start.
+    /// iterations it may spend where another start follows.
     pub(super) fn attempt(
         &mut self,
         setup: &Setup,
@@ -80,21 +107,25 @@ impl Solver {
         obstacles: bool,
         path: bool,
         cap: Cap,
-        start_polished: bool,
+        probes: Probes,
     ) -> (Attempt, Report) {
         let chain = &setup.chain;
         let polish = self.setup.config.polish;
         let goal_path = path.then(|| self.goal_path(setup, goal)).flatten();
         // A start already in the goal's basin for polish: its probe answers
-        // (`Tuning::start_probe`), and the solve never runs. Not where the
-        // caller has just polished from this start.
-        let start_probe = self.setup.config.tuning.start_probe;
-        if polish && !start_polished && goal_path.is_none() && start_probe {
+        // (`Tuning::start_probe`), or one from a pool entry near the goal
+        // does, and the solve never runs.
+        if polish && goal_path.is_none() && self.setup.config.tuning.start_probe {
             let start = self.q.clone();
-            if let Some(mut a) = self.probe_answer(setup, goal, None, 0.0) {
-                a.start_probe = true;
-                let radius = self.setup.config.tuning.trust_region.initial_radius;
-                return (a, Report::none(radius));
+            match self.probes(setup, goal, probes) {
+                Some(a) if probes.pool == PoolProbes::Keep && a.pool_probe.is_some() => {
+                    self.pool_kept = Some((a, self.q.clone()));
+                }
+                Some(a) => {
+                    let radius = self.setup.config.tuning.trust_region.initial_radius;
+                    return (a, Report::none(radius));
+                }
+                None => {}
             }
             self.q = start;
         }
@@ -382,6 +413,33 @@ impl Solver {
         None
     }
 
+    /// An attempt's `probes` before its solve, from `self.q` and then from
+    /// the start pool's entries nearest `goal` (recorded in
+    /// `self.pool_probed`): the first answer that passes every check, left
+    /// in `self.q`.
+    fn probes(&mut self, setup: &Setup, goal: &Goal, probes: Probes) -> Option<Attempt> {
+        if probes.start
+            && let Some(mut a) = self.probe_answer(setup, goal, None, 0.0)
+        {
+            a.start_probe = true;
+            return Some(a);
+        }
+        if probes.pool == PoolProbes::Off {
+            return None;
+        }
+        self.nearest_entries(setup, goal, self.setup.config.tuning.pool_probes);
+        for rank in 0..self.pool_nearest.len() {
+            let i = self.pool_nearest[rank].1;
+            self.q.copy_from_slice(setup.pool().config(i));
+            self.pool_probed.push(i);
+            if let Some(mut a) = self.probe_answer(setup, goal, None, 0.0) {
+                a.pool_probe = Some(rank);
+                return Some(a);
+            }
+        }
+        None
+    }
+
     /// A probe from `self.q` and, where it converges, its answer verified
     /// (with `report` and `residual` of the solve before it), or the clear
     /// flip of one that only collides: `Some` where that passes every
@@ -591,6 +649,7 @@ impl Solver {
             residual,
             polish,
             start_probe: false,
+            pool_probe: None,
         }
     }
 }

@@ -214,6 +214,21 @@ pub struct Tuning {
     /// (docs/profile.md, "A probe from the start"). The paper table turns it
     /// off, to time the method itself. Default on.
     pub start_probe: bool,
+    /// Where the first attempt's probe from its start
+    /// ([`Tuning::start_probe`]) finds no answer, it probes from this many
+    /// entries of the start pool, the nearest the goal by tip closeness
+    /// first, and returns the first answer that passes every check, before
+    /// its solve (which then runs from its start as before): one start's
+    /// basin misses goals that a few others' catch (docs/profile.md, "Probes
+    /// from the start pool"). Not in [`Solver::track`](super::Solver::track)'s
+    /// search (its answer stays beside the previous one), nor within
+    /// [`Options::consistency`](super::Options::consistency)'s window (the
+    /// pool spans the whole joint ranges).
+    /// [`Prefer::Nearest`](super::Prefer::Nearest) makes them and keeps
+    /// their answer among its candidates (the one `fast` returns), but goes
+    /// on to its solve: its first answer, whose branches it compares, comes
+    /// from its reference's basin. 0: none. Default 64.
+    pub pool_probes: usize,
     /// Where the chain's solutions for the goal are isolated,
     /// [`Solver::solve_many`](super::Solver::solve_many) ends its search once
     /// this many attempts in a row after its first answer have added none (a
@@ -295,6 +310,7 @@ impl Default for Tuning {
             branch_moves: true,
             escape_moves: true,
             start_probe: true,
+            pool_probes: 64,
             many_patience: 8,
             continuation_gate: std::f64::consts::FRAC_PI_4,
             continuation_stages: 8,

@@ -47,7 +47,7 @@ use crate::polish::Polisher;
 use crate::riemannian::Workspace;
 use crate::robot::{Chain, ChainKind, Limits, nearest_turn};
 
-use attempt::{Attempt, Cap};
+use attempt::{Attempt, Cap, PoolProbes, Probes};
 use starts::Pool;
 
 /// What a solver builds once and its clones share: the chain with its
@@ -227,6 +227,15 @@ pub struct Solver {
     /// [`Tuning::probe_trust_radius`]): `nearest`'s attempts once it holds
     /// the answer `fast` returns.
     local_probes: bool,
+    /// The start-pool entries the current search's first attempt probed
+    /// from ([`Tuning::pool_probes`]).
+    pool_probed: Vec<usize>,
+    /// The start-pool entries nearest the goal, with their closeness
+    /// ([`Solver::nearest_entries`]).
+    pool_nearest: Vec<(f64, usize)>,
+    /// A pool probe's answer and angles that an attempt kept for the search
+    /// ([`PoolProbes::Keep`]).
+    pool_kept: Option<(Attempt, Vec<f64>)>,
 }
 
 /// A planner's own check of a candidate configuration (its self-collision
@@ -339,6 +348,9 @@ impl Solver {
             validity: None,
             rejections: 0,
             local_probes: false,
+            pool_probed: Vec::new(),
+            pool_nearest: Vec::new(),
+            pool_kept: None,
         })
     }
 
@@ -439,14 +451,16 @@ impl Solver {
     }
 
     /// Builds the one-time setup for goals of `goal`'s kind now: its
-    /// graphs, and with restarts the start pool (shared by the solver's
-    /// clones). A solve does it itself where it has not been done, outside
+    /// graphs, and with restarts or [`Tuning::pool_probes`] the start pool
+    /// (shared by the solver's clones). A solve does it itself where it has not been done, outside
     /// its clock and budget, and reports the time in
     /// [`Solution::setup_time`]. Returns the time spent here (zero where
     /// everything was built already).
     pub fn prepare(&self, goal: &Goal) -> std::time::Duration {
         let kind = GoalKind::of(&self.options.tolerance.solved_goal(goal));
-        let pool = self.options.max_attempts > 1;
+        let t = &self.setup.config.tuning;
+        let probes = self.setup.config.polish && t.start_probe && t.pool_probes > 0;
+        let pool = self.options.max_attempts > 1 || probes;
         let slot = &self.setup.graphs[Setup::slot(kind)];
         if slot.iter().all(|g| g.get().is_some()) && (!pool || self.setup.pool.get().is_some()) {
             return std::time::Duration::ZERO;
@@ -635,6 +649,8 @@ impl Solver {
         // `nearest`: the pool entries tried before it ranks them by travel.
         let mut pooled_before = Vec::new();
         let mut starts: Vec<Vec<f64>> = Vec::new();
+        self.pool_probed.clear();
+        self.pool_kept = None;
         let (mut iterations, mut inner) = (0, 0);
         let mut attempts = 0;
         // Alike approximate attempts, and the pose error of the first of them.
@@ -688,6 +704,8 @@ impl Solver {
             if (warm_win && wanted == 1) || fruitless >= patience {
                 break;
             }
+            // The pool entry this attempt starts from.
+            let mut entry = None;
             if attempts == 0 {
                 self.q.copy_from_slice(start);
                 self.clamp(chain);
@@ -718,6 +736,7 @@ impl Solver {
                         }
                         if !near {
                             pooled = true;
+                            entry = Some(i);
                             break;
                         }
                     }
@@ -748,10 +767,23 @@ impl Solver {
                 (true, true) => Cap::Explore,
             };
             // A warm start's first attempt, and `nearest`'s where the
-            // reference is its start, begin where polish has just run.
+            // reference is its start, begin where polish has just run; a
+            // restart from a pool entry, where the first attempt probed from
+            // it (with the same probes).
             let polished = warm || (nearest && reference.as_slice() == start);
-            let start_polished = attempts == 1 && polished;
-            let (a, report) = self.attempt(&setup, goal, with_obstacles, path, cap, start_polished);
+            let probed = entry.is_some_and(|i| self.pool_probed.contains(&i));
+            // `nearest` keeps the pool probes' answer, that `fast` returns,
+            // among its candidates, and goes on to the solve from its start.
+            let pool = match (attempts == 1 && !warm && !self.window_on, nearest) {
+                (false, _) => PoolProbes::Off,
+                (true, false) => PoolProbes::Answer,
+                (true, true) => PoolProbes::Keep,
+            };
+            let probes = Probes {
+                start: !(attempts == 1 && polished) && !(probed && !self.local_probes),
+                pool,
+            };
+            let (a, report) = self.attempt(&setup, goal, with_obstacles, path, cap, probes);
             iterations += report.iterations;
             inner += report.inner_iterations;
             let k = if setup.obstacles.is_empty() {
@@ -792,6 +824,17 @@ impl Solver {
                         let (r, sep) = (&reference, separation);
                         self.keep_branches(&setup, goal, &a, r, sep, &mut found, limit, combined);
                     }
+                }
+            }
+            // `nearest`: the answer `fast` returns from a pool probe, beside
+            // this attempt's own.
+            if let Some((p, q)) = self.pool_kept.take() {
+                let own = std::mem::replace(&mut self.q, q);
+                self.keep(&setup, goal, &p, &reference, separation, &mut found);
+                self.q = own;
+                if !fast_found {
+                    fast_found = true;
+                    self.local_probes = nearest;
                 }
             }
             if found.answers.len() > had {
@@ -1181,6 +1224,7 @@ impl Solver {
             polish: None,
             warm: false,
             start_probe: false,
+            pool_probe: None,
             time: std::time::Duration::ZERO,
             setup_time: std::time::Duration::ZERO,
             seed: self.options.seed,
@@ -1194,6 +1238,7 @@ impl Solver {
         sol.cost = a.report.map_or(0.0, |r| r.cost);
         sol.polish = a.polish;
         sol.start_probe = a.start_probe;
+        sol.pool_probe = a.pool_probe;
     }
 
     /// [`Solver::distance`] with each difference taken up to whole turns,

@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 use nalgebra::Isometry3;
 use serde::Serialize;
 
-use super::{Attempt, Cap, Options, Prefer, Setup, Solver, Status};
+use super::{Attempt, Cap, Options, PoolProbes, Prefer, Probes, Setup, Solver, Status};
 use crate::collision::{Clearance, Sweep};
 use crate::error::{Error, Result};
 use crate::goal::{Goal, GoalKind};
@@ -660,7 +660,11 @@ impl Solver {
             self.q.copy_from_slice(q_from);
             self.clamp(chain);
             // Polish from `q_from` failed just now: no probe from it again.
-            (a, _) = self.attempt(setup, &goal, false, false, Cap::Off, true);
+            let probes = Probes {
+                start: false,
+                pool: PoolProbes::Off,
+            };
+            (a, _) = self.attempt(setup, &goal, false, false, Cap::Off, probes);
         }
         if !a.failures.none() {
             if let Some(joint) = limit {

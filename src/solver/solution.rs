@@ -130,7 +130,8 @@ pub struct Solution {
     /// without obstacles).
     pub clearance: Option<Clearance>,
     /// Largest misfit of a body in the recovery, metres (0 where no
-    /// Riemannian solve produced the answer: `warm`, `start_probe`).
+    /// Riemannian solve produced the answer: `warm`, `start_probe`,
+    /// `pool_probe`).
     pub recovery_residual: f64,
     /// Attempts made.
     pub attempts: usize,
@@ -141,7 +142,7 @@ pub struct Solution {
     /// Inner (conjugate-gradient) iterations over all attempts.
     pub inner_iterations: usize,
     /// Final cost of the best attempt's Riemannian solve (model units; 0
-    /// where none produced the answer: `warm`, `start_probe`).
+    /// where none produced the answer: `warm`, `start_probe`, `pool_probe`).
     pub cost: f64,
     /// What polish did on the best attempt, if it ran.
     pub polish: Option<PolishReport>,
@@ -152,6 +153,11 @@ pub struct Solution {
     /// flip of that), with no Riemannian solve
     /// ([`Tuning::start_probe`](super::Tuning::start_probe)).
     pub start_probe: bool,
+    /// Where the answer came from the first attempt's probe from a start-pool
+    /// entry (or a flip of that), with no Riemannian solve: the entry's rank,
+    /// 0 for the one nearest the goal
+    /// ([`Tuning::pool_probes`](super::Tuning::pool_probes)).
+    pub pool_probe: Option<usize>,
     /// Wall-clock time of the whole solve, one-time setup excluded.
     pub time: Duration,
     /// One-time setup this solve did first, outside its clock and budget:
@@ -177,7 +183,8 @@ impl Serialize for Solution {
     /// `roll` (free tool axis only), `travel`, `within_limits`, `failed`,
     /// `min_clearance`, `recovery_residual`, `attempts`, `rejections`,
     /// `iterations`, `inner_iterations`, `cost`, `polish_steps`, `warm`,
-    /// `time_ms`, `setup_ms`, `seed`.
+    /// `start_probe`, `pool_probe` (the entry's rank or `null`), `time_ms`,
+    /// `setup_ms`, `seed`.
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         #[derive(Serialize)]
         struct Json<'a> {
@@ -201,6 +208,7 @@ impl Serialize for Solution {
             polish_steps: Option<usize>,
             warm: bool,
             start_probe: bool,
+            pool_probe: Option<usize>,
             time_ms: f64,
             setup_ms: f64,
             seed: u64,
@@ -229,6 +237,7 @@ impl Serialize for Solution {
             polish_steps: self.polish.map(|p| p.steps),
             warm: self.warm,
             start_probe: self.start_probe,
+            pool_probe: self.pool_probe,
             time_ms: self.time.as_secs_f64() * 1e3,
             setup_ms: self.setup_time.as_secs_f64() * 1e3,
             seed: self.seed,

@@ -15,6 +15,14 @@ pub(super) struct Pool {
     tips: Vec<Isometry3<f64>>,
 }
 
+impl Pool {
+    /// The angles of entry `i`.
+    pub(super) fn config(&self, i: usize) -> &[f64] {
+        let n = self.q.len() / self.tips.len();
+        &self.q[i * n..(i + 1) * n]
+    }
+}
+
 impl Setup {
     /// The start pool (drawn on first use; the same on every thread).
     pub(super) fn pool(&self) -> &Pool {
@@ -160,6 +168,34 @@ impl Solver {
         let &(_, i) = self.pool_order.get(k)?;
         self.q.copy_from_slice(&pool.q[i * n..(i + 1) * n]);
         Some(i)
+    }
+
+    /// The `n` start-pool entries nearest `goal` into `self.pool_nearest`,
+    /// nearest first: the first `n` of [`Solver::pool_start`]'s ranking
+    /// without a reference (ties in the pool's order), found without ranking
+    /// the rest. An entry whose position error alone (a lower bound of its
+    /// closeness) ranks it out skips its orientation term.
+    pub(super) fn nearest_entries(&mut self, setup: &Setup, goal: &Goal, n: usize) {
+        let nearest = &mut self.pool_nearest;
+        nearest.clear();
+        if setup.config.start_pool == 0 || n == 0 {
+            return;
+        }
+        let goal_at = goal.point().coords;
+        for (i, tip) in setup.pool().tips.iter().enumerate() {
+            let worst = (nearest.len() == n).then(|| nearest[n - 1].0);
+            if worst.is_some_and(|w| (tip.translation.vector - goal_at).norm() >= w) {
+                continue;
+            }
+            let score = setup.closeness(goal, tip);
+            if worst.is_some_and(|w| score.total_cmp(&w).is_ge()) {
+                continue;
+            }
+            // After every entry of the same closeness: those come first in the pool.
+            let at = nearest.partition_point(|&(s, _)| s.total_cmp(&score).is_le());
+            nearest.insert(at, (score, i));
+            nearest.truncate(n);
+        }
     }
 
     /// A random configuration within limits into `self.q`: the first of a few

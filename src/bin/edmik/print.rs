@@ -123,16 +123,16 @@ pub(crate) fn solution(solver: &Solver, label: &str, sol: &Solution) {
             solver.describe(&c)
         );
     }
+    let probe = match sol.pool_probe {
+        Some(rank) => format!(" (probe from start-pool entry {rank})"),
+        None if sol.warm => " (warm start: polish only)".into(),
+        None if sol.start_probe => " (probe from the start)".into(),
+        None => String::new(),
+    };
     outln!(
         "  {} attempt(s){}, {} iterations, {:.3} ms",
         sol.attempts,
-        if sol.warm {
-            " (warm start: polish only)"
-        } else if sol.start_probe {
-            " (probe from the start)"
-        } else {
-            ""
-        },
+        probe,
         sol.iterations,
         sol.time.as_secs_f64() * 1e3
     );
