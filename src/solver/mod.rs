@@ -828,9 +828,18 @@ impl Solver {
             }
             // `nearest`: the answer `fast` returns from a pool probe, beside
             // this attempt's own.
+            // Its flips and branches too, as for an attempt's answer.
             if let Some((p, q)) = self.pool_kept.take() {
                 let own = std::mem::replace(&mut self.q, q);
-                self.keep(&setup, goal, &p, &reference, separation, &mut found);
+                let known = isolated_moves && self.found_before(&found);
+                let (r, sep) = (&reference, separation);
+                self.keep(&setup, goal, &p, r, sep, &mut found);
+                if !known {
+                    self.keep_flips(&setup, goal, &p, r, sep, &mut found);
+                    if isolated_moves {
+                        self.keep_branches(&setup, goal, &p, r, sep, &mut found, usize::MAX, false);
+                    }
+                }
                 self.q = own;
                 if !fast_found {
                     fast_found = true;
