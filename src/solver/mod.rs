@@ -770,8 +770,8 @@ impl Solver {
             // reference is its start, begin where polish has just run; a
             // restart from a pool entry, where the first attempt probed from
             // it (with the same probes).
-            let polished = warm || (nearest && reference.as_slice() == start);
-            let probed = entry.is_some_and(|i| self.pool_probed.contains(&i));
+            let polished = attempts == 1 && (warm || (nearest && reference.as_slice() == start));
+            let probed = entry.is_some_and(|i| self.pool_probed.contains(&i)) && !self.local_probes;
             // `nearest` keeps the pool probes' answer, that `fast` returns,
             // among its candidates, and goes on to the solve from its start.
             let pool = match (attempts == 1 && !warm && !self.window_on, nearest) {
@@ -780,7 +780,7 @@ impl Solver {
                 (true, true) => PoolProbes::Keep,
             };
             let probes = Probes {
-                start: !(attempts == 1 && polished) && !(probed && !self.local_probes),
+                start: !polished && !probed,
                 pool,
             };
             let (a, report) = self.attempt(&setup, goal, with_obstacles, path, cap, probes);
