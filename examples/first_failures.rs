@@ -61,8 +61,12 @@ fn report(spec: &RowSpec) -> edmik::Result<()> {
             (q, g)
         })
         .collect();
+    // The start's own attempt: no probes from the start pool (which now
+    // answer most of these goals before the solve).
+    let mut config = Config::default();
+    config.tuning.pool_probes = 0;
     let solver_with = |attempts| -> edmik::Result<Solver> {
-        let mut s = Solver::new(chain.clone(), Config::default())?;
+        let mut s = Solver::new(chain.clone(), config.clone())?;
         s.set_options(Options {
             max_attempts: attempts,
             ..Options::default()

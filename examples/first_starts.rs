@@ -39,7 +39,10 @@ fn main() -> edmik::Result<()> {
         let goals: Vec<Goal> = (0..1000)
             .map(|_| Goal::reached_in_full(&chain, &chain.random_config(&mut rng)))
             .collect();
-        let mut solver = Solver::new(chain.clone(), Config::default())?;
+        // Each start's own attempt: no probes from the start pool.
+        let mut config = Config::default();
+        config.tuning.pool_probes = 0;
+        let mut solver = Solver::new(chain.clone(), config)?;
         solver.set_options(Options {
             max_attempts: 1,
             ..Options::default()

@@ -156,7 +156,7 @@ fn same_seed_same_answers_single_or_multi_threaded() {
     let scene = Scene::load("scenes/ur10-icosahedron.toml").unwrap();
     let settings = pipeline(&scene);
     // A new solver for each run, so that the start pool is also drawn anew
-    // (on whichever thread restarts first).
+    // (on whichever thread solves first).
     let fresh = || solver_for(&scene, settings.clone());
     let goals = eval::random_goals(&fresh(), 12, 3, 100_000);
     let one = solve_all(&fresh(), &goals, 0, 1);

@@ -38,11 +38,13 @@ pub(super) struct Attempt {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct Probes {
     /// From the start ([`Tuning::start_probe`](super::Tuning::start_probe));
-    /// not where the caller has just polished from it.
+    /// not where the caller has just polished or probed from it (a warm
+    /// start, `nearest`'s reference, a restart from a pool entry the first
+    /// attempt probed).
     pub(super) start: bool,
     /// Then from the start pool's entries nearest the goal
     /// ([`Tuning::pool_probes`](super::Tuning::pool_probes)): a search's
-    /// first attempt.
+    /// first attempt, but for a warm start's and within consistency limits.
     pub(super) pool: PoolProbes,
 }
 
@@ -114,7 +116,8 @@ impl Solver {
         let goal_path = path.then(|| self.goal_path(setup, goal)).flatten();
         // A start already in the goal's basin for polish: its probe answers
         // (`Tuning::start_probe`), or one from a pool entry near the goal
-        // does, and the solve never runs.
+        // does, and the solve never runs (`PoolProbes::Keep`: that answer is
+        // kept for the search, and the solve runs).
         if polish && goal_path.is_none() && self.setup.config.tuning.start_probe {
             let start = self.q.clone();
             match self.probes(setup, goal, probes) {

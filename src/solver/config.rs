@@ -214,8 +214,9 @@ pub struct Tuning {
     /// (docs/profile.md, "A probe from the start"). The paper table turns it
     /// off, to time the method itself. Default on.
     pub start_probe: bool,
-    /// Where the first attempt's probe from its start
-    /// ([`Tuning::start_probe`]) finds no answer, it probes from this many
+    /// With polish and [`Tuning::start_probe`] on: where the first
+    /// attempt's probe from its start finds no answer (or, for `nearest`,
+    /// its polish from the reference), it probes from this many
     /// entries of the start pool, the nearest the goal by tip closeness
     /// first, and returns the first answer that passes every check, before
     /// its solve (which then runs from its start as before): one start's

@@ -769,14 +769,20 @@ impl Solver {
             // A warm start's first attempt, and `nearest`'s where the
             // reference is its start, begin where polish has just run; a
             // restart from a pool entry, where the first attempt probed from
-            // it (with the same probes).
+            // it with the same probes (`local_probes` changes only those of
+            // isolated solutions).
             let polished = attempts == 1 && (warm || (nearest && reference.as_slice() == start));
-            let probed = entry.is_some_and(|i| self.pool_probed.contains(&i)) && !self.local_probes;
+            let probed = entry.is_some_and(|i| self.pool_probed.contains(&i))
+                && (!self.local_probes || redundant_goal);
             // `nearest` keeps the pool probes' answer, that `fast` returns,
-            // among its candidates, and goes on to the solve from its start.
+            // among its candidates, and goes on to the solve from its start;
+            // not where its probe from the reference, `fast`'s start probe,
+            // answered (then `fast` makes no pool probe).
+            let fast_answered = polished && nearest && isolated_moves && !found.answers.is_empty();
             let pool = match (attempts == 1 && !warm && !self.window_on, nearest) {
                 (false, _) => PoolProbes::Off,
                 (true, false) => PoolProbes::Answer,
+                (true, true) if fast_answered => PoolProbes::Off,
                 (true, true) => PoolProbes::Keep,
             };
             let probes = Probes {
@@ -830,6 +836,10 @@ impl Solver {
             // this attempt's own.
             // Its flips and branches too, as for an attempt's answer.
             if let Some((p, q)) = self.pool_kept.take() {
+                if !fast_found {
+                    fast_found = true;
+                    self.local_probes = nearest;
+                }
                 let own = std::mem::replace(&mut self.q, q);
                 let known = isolated_moves && self.found_before(&found);
                 let (r, sep) = (&reference, separation);
@@ -841,10 +851,6 @@ impl Solver {
                     }
                 }
                 self.q = own;
-                if !fast_found {
-                    fast_found = true;
-                    self.local_probes = nearest;
-                }
             }
             if found.answers.len() > had {
                 fruitless = 0;

@@ -218,3 +218,40 @@ impl Solver {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    use crate::{Chain, Config, Goal, Solver};
+
+    #[test]
+    fn the_nearest_entries_are_the_first_of_the_pools_ranking() {
+        // `nearest_entries` skips entries by a lower bound and never sorts
+        // the rest: the entries and their order must still be those of the
+        // full ranking (`pool_start`), for pose and position goals.
+        let chain = Chain::planar(5);
+        let mut solver = Solver::new(chain.clone(), Config::default()).unwrap();
+        let setup = Arc::clone(&solver.setup);
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for k in 0..40 {
+            let tip = chain.fk(&chain.random_config(&mut rng));
+            let goal = if k % 2 == 0 {
+                Goal::Pose(tip)
+            } else {
+                Goal::Position(tip.translation.vector.into())
+            };
+            for n in [1, 7, 64] {
+                solver.nearest_entries(&setup, &goal, n);
+                let nearest: Vec<usize> = solver.pool_nearest.iter().map(|&(_, i)| i).collect();
+                let ranked: Vec<usize> = (0..n)
+                    .map(|r| solver.pool_start(&setup, &goal, r, None).unwrap())
+                    .collect();
+                assert_eq!(nearest, ranked, "goal {k}, n = {n}");
+            }
+        }
+    }
+}
