@@ -757,6 +757,32 @@ fn pool_probes_answer_first_attempts_that_the_start_misses() {
 }
 
 #[test]
+fn pool_probes_stop_with_the_time_budget() {
+    // A spent budget stops the pool probes before the first (the search
+    // still makes its first attempt, whose solve then runs); without one
+    // they answer many of these goals.
+    use std::time::Duration;
+    let chain = common::panda();
+    let pooled = |time_budget: Option<Duration>| {
+        let options = edmik::Options {
+            time_budget,
+            ..edmik::Options::default()
+        };
+        let mut solver = common::solver(chain.clone(), Config::default(), options);
+        let mut rng = common::rng(31);
+        (0..100)
+            .filter(|_| {
+                let goal = goal_of(&chain, &chain.random_config(&mut rng));
+                solver.solve(&goal).pool_probe.is_some()
+            })
+            .count()
+    };
+    let (unlimited, spent) = (pooled(None), pooled(Some(Duration::from_nanos(1))));
+    assert!(unlimited >= 10, "{unlimited}");
+    assert_eq!(spent, 0);
+}
+
+#[test]
 fn a_start_probe_that_lands_in_collision_is_not_the_answer() {
     // A ball through the forearm of the goal's own configuration, and a
     // start beside it: the start's probe reaches that configuration, in

@@ -1,7 +1,10 @@
-//! One attempt from a start: a probe from the start itself, then (where
-//! that does not answer) the Riemannian solve (after the goal path, where
-//! one runs), recovery, probes and polish, flips of an answer in collision,
-//! and the checks by forward kinematics, limits and parry.
+//! One attempt from a start: a probe from the start itself (in a search's
+//! first attempt, then from the start pool's entries nearest the goal),
+//! then (where that does not answer) the Riemannian solve (after the goal
+//! path, where one runs), recovery, probes and polish, flips of an answer
+//! in collision, and the checks by forward kinematics, limits and parry.
+
+use std::time::Instant;
 
 use nalgebra::Point3;
 
@@ -432,6 +435,10 @@ impl Solver {
         }
         self.nearest_entries(setup, goal, self.setup.config.tuning.pool_probes);
         for rank in 0..self.pool_nearest.len() {
+            // They stop with the time budget, as the search's attempts do.
+            if self.deadline.is_some_and(|d| Instant::now() >= d) {
+                break;
+            }
             let i = self.pool_nearest[rank].1;
             self.q.copy_from_slice(setup.pool().config(i));
             self.pool_probed.push(i);

@@ -228,7 +228,8 @@ pub struct Tuning {
     /// [`Prefer::Nearest`](super::Prefer::Nearest) makes them and keeps
     /// their answer among its candidates (the one `fast` returns), but goes
     /// on to its solve: its first answer, whose branches it compares, comes
-    /// from its reference's basin. 0: none. Default 64.
+    /// from its reference's basin. The probes stop where
+    /// [`Options::time_budget`] runs out. 0: none. Default 64.
     pub pool_probes: usize,
     /// Where the chain's solutions for the goal are isolated,
     /// [`Solver::solve_many`](super::Solver::solve_many) ends its search once

@@ -236,6 +236,8 @@ pub struct Solver {
     /// A pool probe's answer and angles that an attempt kept for the search
     /// ([`PoolProbes::Keep`]).
     pool_kept: Option<(Attempt, Vec<f64>)>,
+    /// When the current search's [`Options::time_budget`] runs out.
+    deadline: Option<Instant>,
 }
 
 /// A planner's own check of a candidate configuration (its self-collision
@@ -351,6 +353,7 @@ impl Solver {
             pool_probed: Vec::new(),
             pool_nearest: Vec::new(),
             pool_kept: None,
+            deadline: None,
         })
     }
 
@@ -595,6 +598,7 @@ impl Solver {
         // One-time setup is timed apart, outside the budget.
         let setup_time = self.prepare(asked);
         let t0 = Instant::now();
+        self.deadline = self.options.time_budget.map(|b| t0 + b);
         let setup = Arc::clone(&self.setup);
         let chain = &setup.chain;
         let seed = self.options.seed;
