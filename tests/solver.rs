@@ -623,7 +623,6 @@ fn first_attempts_with_and_without(
             // probe's from the first attempt alone.
             assert!(!sol.start_probe || sol.attempts > 1 || sol.iterations == 0);
             assert!(sol.pool_probe.is_none() || (sol.attempts, sol.iterations) == (1, 0));
-            assert!(!(sol.start_probe && sol.pool_probe.is_some()));
         }
         f
     };

@@ -678,14 +678,11 @@ impl Solver {
             let a = self.verify(&setup, goal, None, 0.0, Some(polish));
             warm_win = a.failures.none() && warm;
             if a.failures.none() {
-                self.keep(&setup, goal, &a, &reference, separation, &mut found);
                 // Its branches too, as for an attempt's first answer below
                 // (which then skips them where it lands on this one).
-                if nearest && isolated_moves {
-                    let (r, sep) = (&reference, separation);
-                    self.keep_flips(&setup, goal, &a, r, sep, &mut found);
-                    self.keep_branches(&setup, goal, &a, r, sep, &mut found, usize::MAX, false);
-                }
+                let moves = (nearest && isolated_moves).then_some((usize::MAX, false));
+                let (r, sep) = (&reference, separation);
+                self.keep_with_moves(&setup, goal, &a, r, sep, &mut found, isolated_moves, moves);
             }
             best = Some((a, self.q.clone()));
         }
@@ -820,40 +817,23 @@ impl Solver {
                 }
                 fast_found = true;
                 self.local_probes = nearest;
-                // An isolated answer found before (up to whole turns) has
-                // had its flips and branch moves tried.
-                let known = isolated_moves && self.found_before(&found);
-                self.keep(&setup, goal, &a, &reference, separation, &mut found);
-                if (many.is_some() || nearest) && !known {
-                    self.keep_flips(&setup, goal, &a, &reference, separation, &mut found);
-                    if isolated_moves {
-                        let (limit, combined) = match many {
-                            Some(_) => (wanted, true),
-                            None => (usize::MAX, false),
-                        };
-                        let (r, sep) = (&reference, separation);
-                        self.keep_branches(&setup, goal, &a, r, sep, &mut found, limit, combined);
-                    }
-                }
+                let moves = match many {
+                    Some(_) => Some((wanted, true)),
+                    None => nearest.then_some((usize::MAX, false)),
+                };
+                let (r, sep) = (&reference, separation);
+                self.keep_with_moves(&setup, goal, &a, r, sep, &mut found, isolated_moves, moves);
             }
             // `nearest`: the answer `fast` returns from a pool probe, beside
-            // this attempt's own.
-            // Its flips and branches too, as for an attempt's answer.
+            // this attempt's own, with its flips and branches as for that.
             if let Some((p, q)) = self.pool_kept.take() {
                 if !fast_found {
                     fast_found = true;
                     self.local_probes = nearest;
                 }
                 let own = std::mem::replace(&mut self.q, q);
-                let known = isolated_moves && self.found_before(&found);
-                let (r, sep) = (&reference, separation);
-                self.keep(&setup, goal, &p, r, sep, &mut found);
-                if !known {
-                    self.keep_flips(&setup, goal, &p, r, sep, &mut found);
-                    if isolated_moves {
-                        self.keep_branches(&setup, goal, &p, r, sep, &mut found, usize::MAX, false);
-                    }
-                }
+                let (r, sep, moves) = (&reference, separation, Some((usize::MAX, false)));
+                self.keep_with_moves(&setup, goal, &p, r, sep, &mut found, isolated_moves, moves);
                 self.q = own;
             }
             if found.answers.len() > had {
@@ -865,7 +845,7 @@ impl Solver {
                 best = Some((a, self.q.clone()));
             }
             let approximate = found.answers.is_empty() && k > 0 && imprecise.0 >= k;
-            if approximate || self.options.time_budget.is_some_and(|b| t0.elapsed() >= b) {
+            if approximate || self.deadline.is_some_and(|d| Instant::now() >= d) {
                 break;
             }
         }
@@ -931,6 +911,36 @@ impl Solver {
             out.push(sol);
         }
         out
+    }
+
+    /// [`Solver::keep`]s the valid answer `a` (in `self.q`) and, with
+    /// `moves`, its flips and, where its solutions are `isolated`, its branch
+    /// moves (`moves`: [`Solver::keep_branches`]' limit and `combined`); not
+    /// those of an isolated answer found before (up to whole turns), which
+    /// has had them tried.
+    #[allow(clippy::too_many_arguments)]
+    fn keep_with_moves(
+        &mut self,
+        setup: &Setup,
+        goal: &Goal,
+        a: &Attempt,
+        reference: &[f64],
+        separation: f64,
+        found: &mut Found,
+        isolated: bool,
+        moves: Option<(usize, bool)>,
+    ) {
+        let known = isolated && self.found_before(found);
+        self.keep(setup, goal, a, reference, separation, found);
+        let Some((limit, combined)) = moves.filter(|_| !known) else {
+            return;
+        };
+        self.keep_flips(setup, goal, a, reference, separation, found);
+        if isolated {
+            self.keep_branches(
+                setup, goal, a, reference, separation, found, limit, combined,
+            );
+        }
     }
 
     /// Keeps the valid answer `a` (in `self.q`), for [`Prefer::Nearest`]

@@ -166,7 +166,7 @@ impl Solver {
             self.pool_order.sort_by(|a, b| a.0.total_cmp(&b.0));
         }
         let &(_, i) = self.pool_order.get(k)?;
-        self.q.copy_from_slice(&pool.q[i * n..(i + 1) * n]);
+        self.q.copy_from_slice(pool.config(i));
         Some(i)
     }
 
