@@ -37,8 +37,17 @@ impl Goal {
     /// full rotation angle for a pose goal, the angle between z axes for an
     /// aim goal, 0 for a position goal.
     pub fn errors(&self, tip: &Isometry3<f64>) -> (f64, f64) {
-        let pos = (tip.translation.vector - self.point().coords).norm();
-        let rot = match self {
+        (self.position_error(tip), self.orientation_error(tip))
+    }
+
+    /// Position error (m) of a tip pose: the first of [`Goal::errors`].
+    pub fn position_error(&self, tip: &Isometry3<f64>) -> f64 {
+        (tip.translation.vector - self.point().coords).norm()
+    }
+
+    /// Orientation error (rad) of a tip pose: the second of [`Goal::errors`].
+    pub fn orientation_error(&self, tip: &Isometry3<f64>) -> f64 {
+        match self {
             Goal::Pose(p) => {
                 // atan2 keeps full precision near zero, where acos does not.
                 let d = tip.rotation.inverse() * p.rotation;
@@ -49,8 +58,7 @@ impl Goal {
                 let z = tip.rotation * Vector3::z();
                 z.cross(direction).norm().atan2(z.dot(direction))
             }
-        };
-        (pos, rot)
+        }
     }
 
     /// A full pose goal from a position and a quaternion `[x, y, z, w]`

@@ -71,7 +71,9 @@
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
-use nalgebra::{Cholesky, DMatrix, DVector, Isometry3, Matrix6, Matrix6xX, Vector3, Vector6};
+use nalgebra::{
+    Cholesky, DMatrix, DVector, Isometry3, Matrix6, Matrix6xX, Point3, Vector3, Vector6,
+};
 
 use crate::collision::{CollisionModel, Contact};
 use crate::goal::Goal;
@@ -307,7 +309,10 @@ impl Polisher {
         let mut tip = chain.tip_pose(&self.frames);
         let mut err = error_vector(goal, &tip);
         let mut merit = err.norm_squared();
-        let (mut pos, mut rot) = goal.errors(&tip);
+        // The orientation error is read only once the position is within
+        // the tolerance (`None`: not yet read for this tip).
+        let mut pos = goal.position_error(&tip);
+        let mut rot = None;
         let mut min_dist = f64::INFINITY;
         if let Some(src) = contacts {
             src.contacts(chain, &self.frames, settings.influence, &mut self.contacts);
@@ -325,8 +330,11 @@ impl Polisher {
         let mut active_set_solves = 0;
         self.history.clear();
         self.history.push(merit.sqrt());
+        let mut moved = true;
         let converged = loop {
-            if pos <= settings.tolerance && rot <= settings.tolerance {
+            if pos <= settings.tolerance
+                && *rot.get_or_insert_with(|| goal.orientation_error(&tip)) <= settings.tolerance
+            {
                 break true;
             }
             if steps >= settings.max_steps || delta < 1e-12 || !lambda.is_finite() {
@@ -341,21 +349,27 @@ impl Polisher {
             }
             steps += 1;
 
-            chain.tip_jacobian_into(&self.frames, &mut self.jac);
-            shape_jacobian(goal, &tip, &mut self.jac);
+            // The Jacobian and the contact rows hold until a step is accepted.
+            if moved {
+                let point = Point3::from(tip.translation.vector);
+                chain.jacobian_into(&self.frames, self.dof, &point, &mut self.jac);
+                shape_jacobian(goal, &tip, &mut self.jac);
+                self.set_contact_rows(chain, settings.margin);
+                moved = false;
+            }
             self.set_bounds(chain, q, delta);
-            self.set_contact_rows(chain, settings.margin);
 
             let solved = self.damped_step(&err, lambda);
-            if settings.qp == QpMode::Never && solved && !self.strictly_feasible() {
+            let mut closed_form = solved && self.strictly_feasible();
+            if settings.qp == QpMode::Never && solved && !closed_form {
                 // No QP: the damped step shortened into the box, provided the
                 // linearised clearances still hold.
                 self.shorten_into_box();
-                if !self.strictly_feasible() {
+                closed_form = self.strictly_feasible();
+                if !closed_form {
                     break false;
                 }
             }
-            let closed_form = solved && self.strictly_feasible();
             if settings.qp == QpMode::Never && !closed_form {
                 lambda *= nu;
                 nu *= 2.0;
@@ -375,7 +389,7 @@ impl Polisher {
             }
             let step_max = self.step.amax();
             // Gauss–Newton model of the merit after the step.
-            let model = (err - &self.jac * &self.step).norm_squared();
+            let model = model_merit(self.jac.as_slice(), err.as_ref(), self.step.as_slice());
             let predicted = merit - model;
             if step_max == 0.0 || predicted <= 0.0 {
                 // Nothing to gain within the constraints.
@@ -412,10 +426,12 @@ impl Polisher {
                     min_dist = trial_dist;
                 }
                 tip = trial_tip;
+                moved = true;
                 err = trial_err;
                 merit = trial_merit;
                 self.history.push(merit.sqrt());
-                (pos, rot) = goal.errors(&tip);
+                pos = goal.position_error(&tip);
+                rot = None;
                 // Nielsen's update.
                 let t = 2.0 * rho - 1.0;
                 lambda = (lambda * (1.0 - t * t * t).clamp(1.0 / 3.0, 2.0)).max(lambda_min);
@@ -434,7 +450,7 @@ impl Polisher {
             qp_solves,
             active_set_solves,
             position_error: pos,
-            orientation_error: rot,
+            orientation_error: rot.unwrap_or_else(|| goal.orientation_error(&tip)),
             converged,
         }
     }
@@ -526,16 +542,12 @@ impl Polisher {
     /// The damped least-squares step `Jᵀ (J Jᵀ + λ I)⁻¹ e` into `self.step`.
     /// False if the factorisation failed.
     fn damped_step(&mut self, err: &Vector6<f64>, lambda: f64) -> bool {
-        let mut jjt = Matrix6::from_diagonal_element(lambda);
-        for col in self.jac.column_iter() {
-            jjt.ger(1.0, &col, &col, 1.0);
-        }
-        let Some(chol) = Cholesky::new(jjt) else {
-            return false;
-        };
-        let y = chol.solve(err);
-        self.jac.tr_mul_to(&y, &mut self.step);
-        self.step.iter().all(|s| s.is_finite())
+        damped_step(
+            self.jac.as_slice(),
+            err.as_ref(),
+            lambda,
+            self.step.as_mut_slice(),
+        )
     }
 
     /// Scales `self.step` down to lie strictly inside the box bounds.
@@ -831,6 +843,77 @@ fn min_distance(contacts: &[Contact]) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
+/// The damped least-squares step `Jᵀ (J Jᵀ + λ I)⁻¹ e` of a 6 × n Jacobian
+/// (`jac` by columns) into `step`: a Cholesky factorisation of the 6 × 6
+/// normal matrix and two triangular solves, on the stack, with nalgebra's
+/// operations in nalgebra's order (`ger`, `Cholesky::new`, `solve`,
+/// `tr_mul_to`: the same bits; the test `damped_step_is_nalgebras`). False
+/// where the factorisation fails or the step is not finite.
+fn damped_step(jac: &[f64], err: &[f64; 6], lambda: f64, step: &mut [f64]) -> bool {
+    // l[j][i], i ≥ j: the lower triangle by columns, J Jᵀ + λI first.
+    let mut l = [[0.0f64; 6]; 6];
+    for (j, col) in l.iter_mut().enumerate() {
+        col[j] = lambda;
+        for c in jac.chunks_exact(6) {
+            for (x, &ci) in col[j..].iter_mut().zip(&c[j..]) {
+                *x += c[j] * ci;
+            }
+        }
+    }
+    for j in 0..6 {
+        let (done, rest) = l.split_at_mut(j);
+        let col = &mut rest[0];
+        for prev in done.iter() {
+            let f = prev[j];
+            for (x, &p) in col[j..].iter_mut().zip(&prev[j..]) {
+                *x -= f * p;
+            }
+        }
+        // nalgebra's `try_sqrt`: none of zero, a negative number or NaN.
+        let d = col[j];
+        if d <= 0.0 || d.is_nan() {
+            return false;
+        }
+        let d = d.sqrt();
+        col[j] = d;
+        for x in &mut col[j + 1..] {
+            *x /= d;
+        }
+    }
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).fold(0.0, |s, (x, y)| s + x * y);
+    // L y = e, then Lᵀ x = y.
+    let mut y = *err;
+    for i in 0..6 {
+        let coeff = y[i] / l[i][i];
+        y[i] = coeff;
+        for (yr, &lr) in y[i + 1..].iter_mut().zip(&l[i][i + 1..]) {
+            *yr -= coeff * lr;
+        }
+    }
+    for i in (0..6).rev() {
+        y[i] = (y[i] - dot(&l[i][i + 1..], &y[i + 1..])) / l[i][i];
+    }
+    for (s, c) in step.iter_mut().zip(jac.chunks_exact(6)) {
+        *s = dot(c, &y);
+    }
+    step.iter().all(|s| s.is_finite())
+}
+
+/// `‖e − J Δθ‖²`, the Gauss–Newton model of the merit after the step
+/// (`jac` by columns), with nalgebra's operations in its order (`gemv`,
+/// `norm_squared`).
+fn model_merit(jac: &[f64], err: &[f64; 6], step: &[f64]) -> f64 {
+    let mut jd = [0.0f64; 6];
+    for (c, &s) in jac.chunks_exact(6).zip(step) {
+        for (x, &cr) in jd.iter_mut().zip(c) {
+            *x += cr * s;
+        }
+    }
+    err.iter()
+        .zip(&jd)
+        .fold(0.0, |sum, (e, x)| sum + (e - x) * (e - x))
+}
+
 /// The error vector `e` of a tip pose: position error in rows 0–2, the
 /// goal's orientation error in rows 3–5 (zero for a position goal).
 fn error_vector(goal: &Goal, tip: &Isometry3<f64>) -> Vector6<f64> {
@@ -877,6 +960,55 @@ mod tests {
     use crate::goal::GoalKind;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
+
+    /// The step on the stack gives the bits of the nalgebra code it
+    /// replaced (`ger`, `Cholesky`, `solve`, `tr_mul_to`; `gemv` and
+    /// `norm_squared` for the model), on random Jacobians of 1–8 columns,
+    /// with zero rows (position goals) and rank-deficient ones, at dampings
+    /// from 1e-14 to 1; and both fail alike where the factorisation does.
+    #[test]
+    fn damped_step_is_nalgebras() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for case in 0..3000 {
+            let n = 1 + case % 8;
+            let mut jac = Matrix6xX::<f64>::from_fn(n, |_, _| rng.random_range(-2.0..2.0));
+            match case % 5 {
+                1 => jac.fixed_rows_mut::<3>(3).fill(0.0),
+                2 => jac.column_mut(0).fill(0.0),
+                3 if n > 1 => {
+                    let c = jac.column(0).clone_owned();
+                    jac.set_column(n - 1, &c);
+                }
+                _ => {}
+            }
+            let err = Vector6::from_fn(|_, _| rng.random_range(-1.0..1.0));
+            let lambda = [1e-14, 1e-12, 1e-6, 1e-3, 1.0, 0.0][case % 6];
+            let mut step = vec![0.0; n];
+            let ok = damped_step(jac.as_slice(), err.as_ref(), lambda, &mut step);
+            let mut jjt = Matrix6::from_diagonal_element(lambda);
+            for col in jac.column_iter() {
+                jjt.ger(1.0, &col, &col, 1.0);
+            }
+            let Some(chol) = Cholesky::new(jjt) else {
+                assert!(!ok, "case {case}: nalgebra's factorisation fails");
+                continue;
+            };
+            let y = chol.solve(&err);
+            let mut expected = DVector::zeros(n);
+            jac.tr_mul_to(&y, &mut expected);
+            if !expected.iter().all(|s| s.is_finite()) {
+                assert!(!ok, "case {case}");
+                continue;
+            }
+            assert!(ok, "case {case}");
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&step), bits(expected.as_slice()), "case {case}");
+            let model = model_merit(jac.as_slice(), err.as_ref(), &step);
+            let step = DVector::from_vec(step);
+            let expected_model = (err - &jac * &step).norm_squared();
+            assert_eq!(model.to_bits(), expected_model.to_bits(), "case {case}");
+        }
+    }
 
     /// The QP's objective `½ xᵀPx + cᵀx` ([`Polisher::set_qp`]).
     fn objective(p: &Polisher, x: &[f64]) -> f64 {

@@ -33,7 +33,9 @@ use std::collections::HashMap;
 use std::fmt;
 use std::path::Path;
 
-use nalgebra::{Isometry3, Matrix6xX, Point3, Translation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{
+    Isometry3, Matrix6xX, Point3, Quaternion, Translation3, Unit, UnitQuaternion, Vector3, Vector4,
+};
 use rand::Rng;
 
 use crate::error::{Error, MAX_LENGTH, Result};
@@ -707,9 +709,35 @@ impl Chain {
         assert_eq!(q.len(), self.dof(), "one angle per joint");
         assert_eq!(frames.len(), self.dof() + 1, "one frame per body");
         frames[0] = Isometry3::identity();
-        for (k, (joint, &theta)) in self.joints.iter().zip(q).enumerate() {
-            let turn = UnitQuaternion::from_axis_angle(&joint.axis, theta);
-            frames[k + 1] = frames[k] * joint.origin * turn;
+        // `frames[k] * joint.origin * turn(θ)` in scalars, operation for
+        // operation as nalgebra composes them (the same bits), without its
+        // temporaries: the solver's hot loop.
+        let (mut t, mut r) = ([0.0; 3], [0.0, 0.0, 0.0, 1.0]);
+        for ((joint, &theta), frame) in self.joints.iter().zip(q).zip(&mut frames[1..]) {
+            let o = joint.origin.translation.vector;
+            // shift = r · o (UnitQuaternion × Vector3).
+            let [x, y, z, w] = r;
+            let u = [
+                (y * o.z - z * o.y) * 2.0,
+                (z * o.x - x * o.z) * 2.0,
+                (x * o.y - y * o.x) * 2.0,
+            ];
+            let v = [
+                y * u[2] - z * u[1],
+                z * u[0] - x * u[2],
+                x * u[1] - y * u[0],
+            ];
+            for i in 0..3 {
+                t[i] += u[i] * w + v[i] + o[i];
+            }
+            let r1 = quat_mul(r, joint.origin.rotation.coords.into());
+            let (sin, cos) = (theta / 2.0).sin_cos();
+            let a = joint.axis;
+            r = quat_mul(r1, [a.x * sin, a.y * sin, a.z * sin, cos]);
+            *frame = Isometry3::from_parts(
+                t.into(),
+                UnitQuaternion::new_unchecked(Quaternion::from(Vector4::from(r))),
+            );
         }
     }
 
@@ -1158,4 +1186,16 @@ fn bounding_capsule_of(points: &[[f64; 3]]) -> (Point3<f64>, Point3<f64>, f64) {
         r = r.max((d - axis * t).norm());
     }
     (centre - axis * half, centre + axis * half, r)
+}
+
+/// The Hamilton product of quaternions stored `[x, y, z, w]`, with
+/// nalgebra's operations in nalgebra's order.
+#[inline(always)]
+fn quat_mul(a: [f64; 4], b: [f64; 4]) -> [f64; 4] {
+    [
+        a[3] * b[0] + a[0] * b[3] + a[1] * b[2] - a[2] * b[1],
+        a[3] * b[1] - a[0] * b[2] + a[1] * b[3] + a[2] * b[0],
+        a[3] * b[2] + a[0] * b[1] - a[1] * b[0] + a[2] * b[3],
+        a[3] * b[3] - a[0] * b[0] - a[1] * b[1] - a[2] * b[2],
+    ]
 }

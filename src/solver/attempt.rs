@@ -627,7 +627,7 @@ impl Solver {
         let tip = chain.tip_pose(&self.frames);
         let (pe, oe) = goal.errors(&tip);
         // NaN meets no tolerance.
-        let (position, orientation) = self.options.tolerance.meets(goal, &tip);
+        let (position, orientation) = self.options.tolerance.meets_with(goal, &tip, (pe, oe));
         let limits = !self.within_limits(chain);
         let clearance = setup
             .collision

@@ -581,7 +581,16 @@ impl Tolerance {
     /// Whether a tip pose meets `goal` (the goal solved for) within this
     /// tolerance: (position, orientation).
     pub fn meets(&self, goal: &Goal, tip: &nalgebra::Isometry3<f64>) -> (bool, bool) {
-        let (pe, oe) = goal.errors(tip);
+        self.meets_with(goal, tip, goal.errors(tip))
+    }
+
+    /// [`Tolerance::meets`] given the tip's [`Goal::errors`] already.
+    pub(crate) fn meets_with(
+        &self,
+        goal: &Goal,
+        tip: &nalgebra::Isometry3<f64>,
+        (pe, oe): (f64, f64),
+    ) -> (bool, bool) {
         let position = match self.position {
             PositionTolerance::Ball(r) => pe <= r,
             PositionTolerance::Box(b) => {
