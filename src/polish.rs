@@ -849,52 +849,62 @@ fn min_distance(contacts: &[Contact]) -> f64 {
 /// operations in nalgebra's order (`ger`, `Cholesky::new`, `solve`,
 /// `tr_mul_to`: the same bits; the test `damped_step_is_nalgebras`). False
 /// where the factorisation fails or the step is not finite.
+// Index loops over the fixed 6 × 6 arrays: the compiler unrolls them (the
+// same loops over iterators of sub-slices cost 10 % more of a solve).
+#[allow(clippy::needless_range_loop)]
 fn damped_step(jac: &[f64], err: &[f64; 6], lambda: f64, step: &mut [f64]) -> bool {
-    // l[j][i], i ≥ j: the lower triangle by columns, J Jᵀ + λI first.
-    let mut l = [[0.0f64; 6]; 6];
-    for (j, col) in l.iter_mut().enumerate() {
+    // m[j][i], i ≥ j: the lower triangle by columns, J Jᵀ + λI first.
+    let mut m = [[0.0f64; 6]; 6];
+    for (j, col) in m.iter_mut().enumerate() {
         col[j] = lambda;
-        for c in jac.chunks_exact(6) {
-            for (x, &ci) in col[j..].iter_mut().zip(&c[j..]) {
-                *x += c[j] * ci;
+    }
+    for c in jac.chunks_exact(6) {
+        for j in 0..6 {
+            for i in j..6 {
+                m[j][i] += c[j] * c[i];
             }
         }
     }
     for j in 0..6 {
-        let (done, rest) = l.split_at_mut(j);
-        let col = &mut rest[0];
-        for prev in done.iter() {
-            let f = prev[j];
-            for (x, &p) in col[j..].iter_mut().zip(&prev[j..]) {
-                *x -= f * p;
+        for k in 0..j {
+            let f = m[k][j];
+            for i in j..6 {
+                m[j][i] -= f * m[k][i];
             }
         }
         // nalgebra's `try_sqrt`: none of zero, a negative number or NaN.
-        let d = col[j];
+        let d = m[j][j];
         if d <= 0.0 || d.is_nan() {
             return false;
         }
         let d = d.sqrt();
-        col[j] = d;
-        for x in &mut col[j + 1..] {
-            *x /= d;
+        m[j][j] = d;
+        for i in j + 1..6 {
+            m[j][i] /= d;
         }
     }
-    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).fold(0.0, |s, (x, y)| s + x * y);
     // L y = e, then Lᵀ x = y.
     let mut y = *err;
     for i in 0..6 {
-        let coeff = y[i] / l[i][i];
+        let coeff = y[i] / m[i][i];
         y[i] = coeff;
-        for (yr, &lr) in y[i + 1..].iter_mut().zip(&l[i][i + 1..]) {
-            *yr -= coeff * lr;
+        for r in i + 1..6 {
+            y[r] -= coeff * m[i][r];
         }
     }
     for i in (0..6).rev() {
-        y[i] = (y[i] - dot(&l[i][i + 1..], &y[i + 1..])) / l[i][i];
+        let mut dot = 0.0;
+        for r in i + 1..6 {
+            dot += m[i][r] * y[r];
+        }
+        y[i] = (y[i] - dot) / m[i][i];
     }
     for (s, c) in step.iter_mut().zip(jac.chunks_exact(6)) {
-        *s = dot(c, &y);
+        let mut dot = 0.0;
+        for r in 0..6 {
+            dot += c[r] * y[r];
+        }
+        *s = dot;
     }
     step.iter().all(|s| s.is_finite())
 }
@@ -902,16 +912,20 @@ fn damped_step(jac: &[f64], err: &[f64; 6], lambda: f64, step: &mut [f64]) -> bo
 /// `‖e − J Δθ‖²`, the Gauss–Newton model of the merit after the step
 /// (`jac` by columns), with nalgebra's operations in its order (`gemv`,
 /// `norm_squared`).
+#[allow(clippy::needless_range_loop)]
 fn model_merit(jac: &[f64], err: &[f64; 6], step: &[f64]) -> f64 {
     let mut jd = [0.0f64; 6];
     for (c, &s) in jac.chunks_exact(6).zip(step) {
-        for (x, &cr) in jd.iter_mut().zip(c) {
-            *x += cr * s;
+        for r in 0..6 {
+            jd[r] += c[r] * s;
         }
     }
-    err.iter()
-        .zip(&jd)
-        .fold(0.0, |sum, (e, x)| sum + (e - x) * (e - x))
+    let mut sum = 0.0;
+    for r in 0..6 {
+        let d = err[r] - jd[r];
+        sum += d * d;
+    }
+    sum
 }
 
 /// The error vector `e` of a tip pose: position error in rows 0–2, the
