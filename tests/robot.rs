@@ -928,32 +928,3 @@ fn flippable_joints_of_the_makers_arms() {
         assert_eq!(chain.flippable(), flips, "{file}");
     }
 }
-
-/// `Chain::body_frames` composes its frames in scalars; it must give the
-/// very bits of nalgebra's `frames[k] * origin * from_axis_angle(axis, θ)`,
-/// which it replaced (the solver's answers rest on them), on every bundled
-/// arm and the built-in chains, at random angles well beyond the limits.
-#[test]
-fn body_frames_are_nalgebras_composition_bit_for_bit() {
-    use edmik::nalgebra::UnitQuaternion;
-    let chains = chains_for_jacobian();
-    let mut rng = common::rng(7);
-    for chain in &chains {
-        let n = chain.dof();
-        let mut frames = vec![Isometry3::identity(); n + 1];
-        for _ in 0..200 {
-            let q: Vec<f64> = (0..n).map(|_| rng.random_range(-7.0..7.0)).collect();
-            chain.body_frames(&q, &mut frames);
-            let mut f = Isometry3::identity();
-            for (k, (joint, &theta)) in chain.joints.iter().zip(&q).enumerate() {
-                f = f * joint.origin * UnitQuaternion::from_axis_angle(&joint.axis, theta);
-                let (a, b) = (&frames[k + 1], &f);
-                let bits = |i: &Isometry3<f64>| {
-                    let (t, r) = (i.translation.vector, i.rotation.coords);
-                    [t.x, t.y, t.z, r.x, r.y, r.z, r.w].map(f64::to_bits)
-                };
-                assert_eq!(bits(a), bits(b), "{} frame {} at {q:?}", chain.name, k + 1);
-            }
-        }
-    }
-}
