@@ -850,7 +850,7 @@ fn min_distance(contacts: &[Contact]) -> f64 {
 /// `tr_mul_to`: the same bits; the test `damped_step_is_nalgebras`). False
 /// where the factorisation fails or the step is not finite.
 // Index loops over the fixed 6 × 6 arrays: the compiler unrolls them (the
-// same loops over iterators of sub-slices cost 10 % more of a solve).
+// same loops over iterators of sub-slices cost 12 % more of the UR10 suite).
 #[allow(clippy::needless_range_loop)]
 fn damped_step(jac: &[f64], err: &[f64; 6], lambda: f64, step: &mut [f64]) -> bool {
     // m[j][i], i ≥ j: the lower triangle by columns, J Jᵀ + λI first.

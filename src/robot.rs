@@ -710,8 +710,9 @@ impl Chain {
         assert_eq!(frames.len(), self.dof() + 1, "one frame per body");
         frames[0] = Isometry3::identity();
         // `frames[k] * joint.origin * turn(θ)` in scalars, operation for
-        // operation as nalgebra composes them (the same bits), without its
-        // temporaries: the solver's hot loop.
+        // operation as nalgebra composes them (the same bits for the same
+        // turn, its half angle's sine and cosine from `sin_cos`), without
+        // its temporaries: the solver's hot loop.
         let (mut t, mut r) = ([0.0; 3], [0.0, 0.0, 0.0, 1.0]);
         for ((joint, &theta), frame) in self.joints.iter().zip(q).zip(&mut frames[1..]) {
             let o = joint.origin.translation.vector;
@@ -1200,11 +1201,11 @@ fn quat_mul(a: [f64; 4], b: [f64; 4]) -> [f64; 4] {
     ]
 }
 
-/// `(sin x, cos x)`, within an ulp of the exact values: fdlibm's kernels on
-/// [−π/4, π/4] after its reduction by π/2 (`__ieee754_rem_pio2`'s
-/// Cody–Waite rounds, for |x| < 2¹⁹·π/2), the standard library's beyond.
-/// A third of the cost of the platform's `sincos` in the hot loop, and the
-/// same bits on every platform.
+/// `(sin x, cos x)`: fdlibm's kernels on [−π/4, π/4] (errors below an ulp)
+/// after its reduction by π/2 (`__ieee754_rem_pio2`'s Cody–Waite rounds,
+/// for |x| < 2¹⁹·π/2), the standard library's beyond. Within an ulp of the
+/// platform's `sincos` at less than half its instructions in the hot loop,
+/// and the same bits on every platform within that range.
 pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     const PIO2_1: f64 = f64::from_bits(0x3FF921FB_54400000); // first 33 bits of π/2
     const PIO2_1T: f64 = f64::from_bits(0x3DD0B461_1A626331); // π/2 − PIO2_1
