@@ -1232,21 +1232,17 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     let mut r = x - n * PIO2_1;
     let mut w = n * PIO2_1T;
     let mut y0 = r - w;
-    if e - exponent(y0) > 16 {
-        // Cancellation: a second round, good to 118 bits.
-        let t = r;
-        w = n * PIO2_2;
-        r = t - w;
-        w = n * PIO2_2T - ((t - r) - w);
-        y0 = r - w;
-        if e - exponent(y0) > 49 {
-            // And a third, good to 151 bits.
-            let t = r;
-            w = n * PIO2_3;
-            r = t - w;
-            w = n * PIO2_3T - ((t - r) - w);
-            y0 = r - w;
+    // Where the first round cancels, a second (good to 118 bits), and
+    // where that cancels too, a third (151 bits).
+    for (head, tail, cut) in [(PIO2_2, PIO2_2T, 16), (PIO2_3, PIO2_3T, 49)] {
+        if e - exponent(y0) <= cut {
+            break;
         }
+        let t = r;
+        w = n * head;
+        r = t - w;
+        w = n * tail - ((t - r) - w);
+        y0 = r - w;
     }
     let y1 = (r - y0) - w;
     let (s, c) = (kernel_sin(y0, y1, true), kernel_cos(y0, y1));
