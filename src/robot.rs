@@ -1371,17 +1371,14 @@ mod tests {
         xs.extend([
             1e-300, -1e-20, 7.45e-9, -7.46e-9, 1e-5, 0.785, 0.786, 823_549.0,
         ]);
-        let mut worst = 0;
         for &x in &xs {
             let (s, c) = sin_cos(x);
             let (es, ec) = x.sin_cos();
-            worst = worst.max(ulps(s, es)).max(ulps(c, ec));
             assert!(
                 ulps(s, es) <= 1 && ulps(c, ec) <= 1,
                 "{x:e}: {s:e} {c:e} against {es:e} {ec:e}"
             );
         }
-        assert!(worst <= 1);
         assert_eq!(sin_cos(0.0).0.to_bits(), 0.0f64.to_bits());
         assert_eq!(sin_cos(-0.0).0.to_bits(), (-0.0f64).to_bits());
         assert_eq!(sin_cos(-0.0).1, 1.0);
