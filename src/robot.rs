@@ -706,6 +706,12 @@ impl Chain {
     /// `frames[k]` the frame right after joint `k - 1` turned by `q[k - 1]`.
     /// `frames` must have `dof() + 1` entries.
     pub fn body_frames(&self, q: &[f64], frames: &mut [Isometry3<f64>]) {
+        self.body_frames_to(q, frames, self.dof());
+    }
+
+    /// [`Chain::body_frames`] up to body `last` only: `frames[0..=last]`
+    /// (the rest unchanged), for moves that change only joints before it.
+    fn body_frames_to(&self, q: &[f64], frames: &mut [Isometry3<f64>], last: usize) {
         assert_eq!(q.len(), self.dof(), "one angle per joint");
         assert_eq!(frames.len(), self.dof() + 1, "one frame per body");
         frames[0] = Isometry3::identity();
@@ -714,7 +720,8 @@ impl Chain {
         // turn, its half angle's sine and cosine from `sin_cos`), without
         // its temporaries: the solver's hot loop.
         let (mut t, mut r) = ([0.0; 3], [0.0, 0.0, 0.0, 1.0]);
-        for ((joint, &theta), frame) in self.joints.iter().zip(q).zip(&mut frames[1..]) {
+        let bodies = &mut frames[1..=last];
+        for ((joint, &theta), frame) in self.joints.iter().zip(q).zip(bodies) {
             let o = joint.origin.translation.vector;
             // shift = r · o (UnitQuaternion × Vector3).
             let [x, y, z, w] = r;
@@ -880,7 +887,9 @@ impl Chain {
     /// every other axis, and every body beyond joint `j + 1`, stays where it
     /// was: another configuration with the same tip pose. Each changed angle
     /// is then taken, of its values whole turns apart, as the one within its
-    /// limits nearest to where it was (as recovery picks them). `frames` is a buffer of one frame per body.
+    /// limits nearest to where it was (as recovery picks them). `frames` is
+    /// a buffer of one frame per body (scratch: only the bodies up to
+    /// `j + 2` are written).
     ///
     /// The flip exists where the two neighbouring axes lie in one plane at
     /// every angle of joint `j`: both parallel to it (the elbow of a UR arm)
@@ -916,7 +925,7 @@ impl Chain {
         if j == 0 || j + 1 >= self.dof() {
             return None;
         }
-        self.body_frames(q, frames);
+        self.body_frames_to(q, frames, j + 2);
         let (a, u) = self.joint_axis(frames, j - 1);
         let (b, v) = self.joint_axis(frames, j);
         let (c, w) = self.joint_axis(frames, j + 1);
@@ -938,11 +947,11 @@ impl Chain {
         let axis_j = [b, b + v * len];
         q[j - 1] += turn(a, u, &axis_j, &axis_j.map(mirror));
         let axis_next = [c, c + w * len];
-        self.body_frames(q, frames);
+        self.body_frames_to(q, frames, j + 2);
         let (b, v) = self.joint_axis(frames, j);
         let (c2, w2) = self.joint_axis(frames, j + 1);
         q[j] += turn(b, v, &[c2, c2 + w2 * len], &axis_next);
-        self.body_frames(q, frames);
+        self.body_frames_to(q, frames, j + 2);
         let (c, w) = self.joint_axis(frames, j + 1);
         let corners = |f: &Isometry3<f64>| {
             [Vector3::zeros(), Vector3::x(), Vector3::y(), Vector3::z()]
@@ -952,7 +961,7 @@ impl Chain {
         for (k, old) in (j - 1..=j + 1).zip(old) {
             q[k] = nearest_turn(q[k], old, self.joints[k].limits);
         }
-        self.body_frames(q, frames);
+        self.body_frames_to(q, frames, j + 2);
         let moved = corners(&frames[j + 2])
             .iter()
             .zip(corners(&before))

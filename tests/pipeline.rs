@@ -158,11 +158,15 @@ fn same_seed_same_answers_single_or_multi_threaded() {
     // A new solver for each run, so that the start pool is also drawn anew
     // (on whichever thread solves first).
     let fresh = || solver_for(&scene, settings.clone());
-    let goals = eval::random_goals(&fresh(), 12, 3, 100_000);
+    // Enough goals that some restart (their restarts draw random starts):
+    // most of this scene's goals are solved by their first attempt.
+    let goals = eval::random_goals(&fresh(), 100, 3, 100_000);
     let one = solve_all(&fresh(), &goals, 0, 1);
     let two = solve_all(&fresh(), &goals, 0, 2);
     let again = solve_all(&fresh(), &goals, 0, 1);
-    assert!(one.iter().any(|s| s.attempts > 1), "no goal restarted");
+    let restarted = one.iter().filter(|s| s.attempts > 1).count();
+    eprintln!("{restarted} of 100 goals restarted");
+    assert!(restarted >= 1, "no goal restarted");
     for ((a, b), c) in one.iter().zip(&two).zip(&again) {
         assert_eq!(a.q, b.q);
         assert_eq!(a.q, c.q);

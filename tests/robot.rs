@@ -831,6 +831,55 @@ fn a_flip_mirrors_one_axis_and_keeps_the_tip() {
 }
 
 #[test]
+fn an_exact_flip_moves_only_the_two_bodies_after_its_first_two_joints() {
+    // Flipping joint j turns joints j − 1, j and j + 1 and leaves every body
+    // but j and j + 1 where it was: the solver skips flips that move neither
+    // body of an answer's colliding pair.
+    let mut rng = common::rng(37);
+    for chain in [
+        common::ur10(),
+        common::panda(),
+        Chain::planar(5),
+        Chain::spherical(3),
+    ] {
+        let n = chain.dof();
+        let (mut before, mut after) = (
+            vec![Isometry3::identity(); n + 1],
+            vec![Isometry3::identity(); n + 1],
+        );
+        let mut scratch = before.clone();
+        for _ in 0..200 {
+            let q0 = chain.random_config(&mut rng);
+            chain.body_frames(&q0, &mut before);
+            for &j in &chain.flippable() {
+                let mut q = q0.clone();
+                assert!(
+                    chain.flip(&mut q, j, &mut scratch),
+                    "{} joint {j}",
+                    chain.name
+                );
+                chain.body_frames(&q, &mut after);
+                for b in (0..=n).filter(|&b| b != j && b != j + 1) {
+                    let (x, y) = (&before[b], &after[b]);
+                    let moved = (x.translation.vector - y.translation.vector).norm();
+                    let turned = x.rotation.angle_to(&y.rotation);
+                    assert!(
+                        moved < 1e-9 && turned < 1e-9,
+                        "{} joint {j}: body {b} moved {moved:.1e} m, {turned:.1e} rad",
+                        chain.name
+                    );
+                }
+                // And the two bodies do move.
+                let moved = (before[j + 1].translation.vector - after[j + 1].translation.vector)
+                    .norm()
+                    + before[j + 1].rotation.angle_to(&after[j + 1].rotation);
+                assert!(moved > 1e-6, "{} joint {j}", chain.name);
+            }
+        }
+    }
+}
+
+#[test]
 fn the_ur10_elbow_flip_negates_the_elbow_angle() {
     // With its arm straight at zero, the UR's elbow flip is the closed form
     // θ3 → −θ3, and the shoulder lift θ2 turns (by twice the angle between

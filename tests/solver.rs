@@ -834,3 +834,53 @@ fn a_start_probe_that_lands_in_collision_is_not_the_answer() {
     assert_eq!((sol.attempts, sol.iterations), (1, 0), "{sol:?}");
     assert!(sol.start_probe, "{sol:?}");
 }
+
+#[test]
+fn ur10_answers_in_collision_try_their_other_branches_before_the_next_start() {
+    // Among the icosahedron's twelve spheres most of a UR10 goal's eight
+    // branches collide; an answer that reaches the goal but collides, with
+    // no clear flip, tries its branch moves (`Tuning::collision_moves`)
+    // before the next start. Every answer is checked here by forward
+    // kinematics and by a collision model of its own.
+    use edmik::collision::{CollisionModel, CollisionSettings};
+    let scene = edmik::Scene::load(common::root().join("scenes/ur10-icosahedron.toml")).unwrap();
+    let seed = scene.random_goals.unwrap().seed;
+    let goals = edmik::eval::random_goals(
+        &edmik::Solver::from_scene(&scene).unwrap(),
+        100,
+        seed,
+        100_000,
+    );
+    assert_eq!(goals.len(), 100);
+    let first_attempts = |on: bool| {
+        let mut config = scene.options.config(Config::default());
+        config.tuning.collision_moves = on;
+        let mut solver =
+            edmik::Solver::with_obstacles(scene.chain.clone(), &scene.obstacles, config).unwrap();
+        solver
+            .set_options(scene.options.options(Options::default()))
+            .unwrap();
+        let chain = solver.chain().clone();
+        let model = CollisionModel::new(&chain, &scene.obstacles, &CollisionSettings::default());
+        let mut frames = vec![Isometry3::identity(); chain.dof() + 1];
+        let (mut first, mut attempts) = (0, 0);
+        for goal in &goals {
+            let sol = solver.solve(goal);
+            assert_eq!(sol.status, Status::Solved, "{sol:?}");
+            verify(&chain, goal, &sol.q).unwrap();
+            chain.body_frames(&sol.q, &mut frames);
+            let clear = model.clearance(&chain, &frames).unwrap().distance;
+            assert!(clear >= scene.options.margin, "{clear} {sol:?}");
+            first += usize::from(sol.attempts == 1);
+            attempts += sol.attempts;
+        }
+        (first, attempts)
+    };
+    let (with, without) = (first_attempts(true), first_attempts(false));
+    eprintln!(
+        "ur10-icosahedron, 100 goals: (first attempts, attempts) {with:?} with the moves, {without:?} without"
+    );
+    assert!(with.0 >= 97, "{with:?}");
+    assert!(with.0 >= without.0 + 4, "{with:?} vs {without:?}");
+    assert!(with.1 + 20 <= without.1, "{with:?} vs {without:?}");
+}

@@ -9,7 +9,7 @@ use std::time::Instant;
 use nalgebra::Point3;
 
 use super::{Continuation, Failures, GraphRef, Setup, Solver, redundant};
-use crate::collision::Clearance;
+use crate::collision::{Body, Clearance};
 use crate::goal::{Goal, GoalKind};
 use crate::goal_path::GoalPath;
 use crate::graph::Graph;
@@ -17,6 +17,12 @@ use crate::polish::{ContactSource, PolishReport, PolishSettings};
 use crate::recover;
 use crate::riemannian::{self, Anchors, Cost, Report, TrustRegionSettings};
 use crate::robot::{Chain, ChainKind};
+
+/// How far (metres) below the margin an answer's colliding pair must be for
+/// the exact flips that move neither of its bodies to be skipped: the
+/// bodies those flips return end within 1e-9 of the reach
+/// ([`Chain::flip`]), far closer.
+const FLIP_SLACK: f64 = 1e-6;
 
 /// What one attempt produced.
 #[derive(Clone, Copy)]
@@ -263,8 +269,9 @@ impl Solver {
             let judge = stalled || explore && sum.iterations >= budget;
             // A stalled or capped attempt may end at a local minimum beside
             // the goal's branches (a stretched elbow, a joint at its limit):
-            // its recovered angles are the start of its branch moves (see
-            // `escape`).
+            // where it ends off the goal, its recovered angles are the start
+            // of its branch moves, the way out before the next start
+            // (`Tuning::escape_moves`).
             let escape = polish
                 && (stalled || sum.iterations >= budget)
                 && self.setup.config.tuning.escape_moves
@@ -291,7 +298,7 @@ impl Solver {
             }
             let off_goal = recovered.filter(|_| a.failures.pose() > 0);
             if let Some(b) =
-                off_goal.and_then(|from| self.escape(setup, goal, &from, sum, residual))
+                off_goal.and_then(|from| self.move_answer(setup, goal, &from, Some(sum), residual))
             {
                 return (b, sum);
             }
@@ -388,37 +395,6 @@ impl Solver {
         total.expect("a path of at least two stages")
     }
 
-    /// The way out of an attempt that ended off the goal
-    /// ([`Tuning::escape_moves`]): from its recovered angles `from`, each
-    /// far flip, the [mirror](crate::Chain::mirror), then the mirror with
-    /// each far flip (the branch moves of `Solver::solve_many`), each
-    /// followed by a probe; the first that
-    /// reaches a valid answer (with the flips of one in collision) is
-    /// returned, left in `self.q`. Else `None`, `self.q` unchanged.
-    fn escape(
-        &mut self,
-        setup: &Setup,
-        goal: &Goal,
-        from: &[f64],
-        sum: Report,
-        residual: f64,
-    ) -> Option<Attempt> {
-        let chain = &setup.chain;
-        let answer = self.q.clone();
-        let mirrored = self.mirror_of(chain, from);
-        for m in setup.moves(true) {
-            if !self.start_move(chain, from, mirrored.as_deref(), m) {
-                continue;
-            }
-            self.clamp(chain);
-            if let Some(a) = self.probe_answer(setup, goal, Some(sum), residual) {
-                return Some(a);
-            }
-        }
-        self.q = answer;
-        None
-    }
-
     /// An attempt's `probes` before its solve, from `self.q` and then from
     /// the start pool's entries nearest `goal` (recorded in
     /// `self.pool_probed`): the first answer that passes every check, left
@@ -472,20 +448,82 @@ impl Solver {
 
     /// An answer `a` (in `self.q`) that reaches the goal but collides: the
     /// first of its flips that passes every check replaces it (in `self.q`);
-    /// else `a` stays.
+    /// where none does and the solutions are isolated
+    /// ([`Tuning::collision_moves`](super::Tuning::collision_moves)), the
+    /// first valid answer of its branch moves; else `a` stays.
     fn flipped(&mut self, setup: &Setup, goal: &Goal, a: Attempt) -> Attempt {
-        if !a.failures.collision_only() || !setup.flip_collisions {
+        if !a.failures.collision_only() {
             return a;
         }
-        self.try_flips(setup, goal, &a, |_, f| f.failures.none())
+        if let Some(f) = self.clear_flip(setup, goal, &a) {
+            return f;
+        }
+        let moves = self.setup.config.tuning.collision_moves
+            && setup.branch_moves
+            && self.setup.config.polish
+            && !redundant(&setup.chain, goal);
+        if !moves {
+            return a;
+        }
+        let from = self.q.clone();
+        self.move_answer(setup, goal, &from, a.report, a.residual)
             .unwrap_or(a)
     }
 
+    /// The first flip of the answer `a` in `self.q` that passes every
+    /// check, left in `self.q` (with flips on among obstacles); else `None`,
+    /// `self.q` unchanged.
+    fn clear_flip(&mut self, setup: &Setup, goal: &Goal, a: &Attempt) -> Option<Attempt> {
+        if !setup.flip_collisions {
+            return None;
+        }
+        self.try_flips(setup, goal, a, |_, f| f.failures.none())
+    }
+
+    /// The branch moves from `from` (each far flip, the
+    /// [mirror](crate::Chain::mirror), then the mirror with each far flip),
+    /// each followed by a probe: the first answer that passes every check
+    /// (verified with the `report` and `residual` of the solve before it),
+    /// or the clear flip of one that only collides, left in `self.q`. Else
+    /// `None`, `self.q` unchanged.
+    fn move_answer(
+        &mut self,
+        setup: &Setup,
+        goal: &Goal,
+        from: &[f64],
+        report: Option<Report>,
+        residual: f64,
+    ) -> Option<Attempt> {
+        let chain = &setup.chain;
+        let answer = self.q.clone();
+        let mirrored = self.mirror_of(chain, from);
+        for m in setup.moves(true) {
+            if !self.start_move(chain, from, mirrored.as_deref(), m) {
+                continue;
+            }
+            self.clamp(chain);
+            let p = self.probe(setup, goal);
+            if !p.converged {
+                continue;
+            }
+            let a = self.verify(setup, goal, report, residual, Some(p));
+            let a = match a.failures.collision_only() {
+                true => self.clear_flip(setup, goal, &a).unwrap_or(a),
+                false => a,
+            };
+            if a.failures.none() {
+                return Some(a);
+            }
+        }
+        self.q = answer;
+        None
+    }
+
     /// Tries the flips of the answer `a` in `self.q` (single ones first, then
-    /// pairs, then all three): each within limits is verified and handed to
-    /// `take`, and the first it takes is returned, left in `self.q`. Where
-    /// it takes none, `self.q` is the answer again. `self.frames` is left at
-    /// the last flip tried.
+    /// pairs, then all three), but those that cannot move its colliding
+    /// pair: each within limits is verified and handed to `take`, and the first it takes is returned, left in `self.q`. Where
+    /// it takes none, `self.q` is the answer again (`self.frames` is
+    /// scratch).
     pub(super) fn try_flips(
         &mut self,
         setup: &Setup,
@@ -501,7 +539,32 @@ impl Solver {
         let all = 1usize << flips.len();
         let masks =
             (1..=flips.len()).flat_map(|k| (1..all).filter(move |m| m.count_ones() as usize == k));
+        // An exact flip of joint j moves bodies j and j + 1 only: flips that
+        // move neither body of the answer's colliding pair leave it in
+        // collision (by more than the flips' error), and are not tried.
+        let stuck = a
+            .clearance
+            .filter(|c| c.distance < self.setup.config.margin - FLIP_SLACK);
+        let body = |l: usize| setup.chain.links[l].body;
+        let stuck = stuck.map(|c| {
+            let other = match c.other {
+                Body::Link(l) => Some(body(l)),
+                Body::Obstacle(_) => None,
+            };
+            (body(c.link), other)
+        });
         for mask in masks {
+            let chosen = || {
+                flips
+                    .iter()
+                    .enumerate()
+                    .filter(|(bit, _)| mask >> bit & 1 == 1)
+            };
+            let moves = |b: usize| chosen().any(|(_, &j)| b == j || b == j + 1);
+            let exact_only = chosen().all(|(_, j)| !setup.inexact_flips.contains(j));
+            if stuck.is_some_and(|(b, o)| exact_only && !moves(b) && o.is_none_or(|o| !moves(o))) {
+                continue;
+            }
             self.q.clone_from(&self.q_flip);
             let (mut exact, mut inexact) = (true, false);
             for (bit, &j) in flips.iter().enumerate() {

@@ -207,6 +207,15 @@ pub struct Tuning {
     /// stretched elbow on a UR arm then solve, and some that end at a joint
     /// limit (docs/profile.md, "Escape moves"). Default on.
     pub escape_moves: bool,
+    /// Where the solutions are isolated, an answer that reaches the goal
+    /// but collides, and none of whose flips is clear, tries its branch
+    /// moves (each far flip, the mirror, the mirror with each far flip,
+    /// each followed by a probe, and the flips of each answer they reach)
+    /// before the next start: among the icosahedron's spheres, where most
+    /// of a UR10 goal's branches collide, 98 of 100 goals are solved by
+    /// the first attempt, 92 without (docs/profile.md, "Collision moves").
+    /// Needs `branch_moves`. Default on.
+    pub collision_moves: bool,
     /// With polish on, an attempt that does not follow a goal path first
     /// probes from its start itself, and returns that answer, with no
     /// trust-region iteration, where it passes every check (parry's too): a
@@ -311,6 +320,7 @@ impl Default for Tuning {
             flip_tolerance: 0.01,
             branch_moves: true,
             escape_moves: true,
+            collision_moves: true,
             start_probe: true,
             pool_probes: 64,
             many_patience: 8,
