@@ -507,9 +507,10 @@ impl Solver {
                 continue;
             }
             let a = self.verify(setup, goal, report, residual, Some(p));
-            let a = match a.failures.collision_only() {
-                true => self.clear_flip(setup, goal, &a).unwrap_or(a),
-                false => a,
+            let a = if a.failures.collision_only() {
+                self.clear_flip(setup, goal, &a).unwrap_or(a)
+            } else {
+                a
             };
             if a.failures.none() {
                 return Some(a);
@@ -521,9 +522,9 @@ impl Solver {
 
     /// Tries the flips of the answer `a` in `self.q` (single ones first, then
     /// pairs, then all three), but those that cannot move its colliding
-    /// pair: each within limits is verified and handed to `take`, and the first it takes is returned, left in `self.q`. Where
-    /// it takes none, `self.q` is the answer again (`self.frames` is
-    /// scratch).
+    /// pair: each within limits is verified and handed to `take`, and the
+    /// first it takes is returned, left in `self.q`. Where it takes none,
+    /// `self.q` is the answer again (`self.frames` is scratch).
     pub(super) fn try_flips(
         &mut self,
         setup: &Setup,
