@@ -556,24 +556,20 @@ impl Solver {
         });
         for mask in masks {
             let chosen = || {
-                flips
-                    .iter()
-                    .enumerate()
-                    .filter(|(bit, _)| mask >> bit & 1 == 1)
+                let bits = flips.iter().enumerate();
+                bits.filter(move |(bit, _)| mask >> bit & 1 == 1)
+                    .map(|(_, &j)| j)
             };
-            let moves = |b: usize| chosen().any(|(_, &j)| b == j || b == j + 1);
-            let exact_only = chosen().all(|(_, j)| !setup.inexact_flips.contains(j));
-            if stuck.is_some_and(|(b, o)| exact_only && !moves(b) && o.is_none_or(|o| !moves(o))) {
+            let inexact = chosen().any(|j| setup.inexact_flips.contains(&j));
+            let moves = |b: usize| chosen().any(|j| b == j || b == j + 1);
+            if !inexact && stuck.is_some_and(|(b, o)| !moves(b) && o.is_none_or(|o| !moves(o))) {
                 continue;
             }
             self.q.clone_from(&self.q_flip);
-            let (mut exact, mut inexact) = (true, false);
-            for (bit, &j) in flips.iter().enumerate() {
-                if mask >> bit & 1 == 1 {
-                    let near = setup.inexact_flips.contains(&j);
-                    exact &= setup.chain.flip(&mut self.q, j, &mut self.frames) || near;
-                    inexact |= near;
-                }
+            let mut exact = true;
+            for j in chosen() {
+                let near = setup.inexact_flips.contains(&j);
+                exact &= setup.chain.flip(&mut self.q, j, &mut self.frames) || near;
             }
             // A flip off by a little is the start of a probe to the branch.
             let mut polish = a.polish;

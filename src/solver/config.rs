@@ -213,8 +213,9 @@ pub struct Tuning {
     /// each followed by a probe, and the flips of each answer they reach)
     /// before the next start: among the icosahedron's spheres, where most
     /// of a UR10 goal's branches collide, 98 of 100 goals are solved by
-    /// the first attempt, 92 without (docs/profile.md, "Collision moves").
-    /// Needs `branch_moves`. Default on.
+    /// the first attempt, 92 without (docs/profile.md, "Collision moves";
+    /// the test `ur10_answers_in_collision_…` in tests/solver.rs). Needs
+    /// `branch_moves`. Default on.
     pub collision_moves: bool,
     /// With polish on, an attempt that does not follow a goal path first
     /// probes from its start itself, and returns that answer, with no
