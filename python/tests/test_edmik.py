@@ -347,22 +347,31 @@ def test_solve_batch_releases_the_gil():
     import threading
 
     r, poses = ur10_goals(8, seed=13)
-    poses = np.concatenate([poses] * 400)  # a batch of some 100 ms or more
     s = edmik.Solver(r, attempts=50)
-    window = {}
 
-    def work():
-        window["start"] = time.perf_counter()
-        s.solve_batch(poses, threads=1)
-        window["end"] = time.perf_counter()
+    def watch(batch):
+        """The call's window and the ticks this thread made while it ran."""
+        window = {}
 
-    ticks = []
-    t = threading.Thread(target=work)
-    t.start()
-    while t.is_alive():
-        ticks.append(time.perf_counter())
-        time.sleep(0.001)
-    t.join()
+        def work():
+            window["start"] = time.perf_counter()
+            s.solve_batch(batch, threads=1)
+            window["end"] = time.perf_counter()
+
+        ticks = []
+        t = threading.Thread(target=work)
+        t.start()
+        while t.is_alive():
+            ticks.append(time.perf_counter())
+            time.sleep(0.001)
+        t.join()
+        return window, ticks
+
+    # A batch of some 100 ms or more, whatever the machine's speed.
+    for copies in (400, 1600, 6400, 25600):
+        window, ticks = watch(np.concatenate([poses] * copies))
+        if window["end"] - window["start"] > 0.1:
+            break
     inside = [x for x in ticks if window["start"] + 0.01 < x < window["end"] - 0.01]
     # With the GIL held for the whole call, this thread could not run inside it.
     assert window["end"] - window["start"] > 0.05, "batch too short to tell"
