@@ -409,13 +409,15 @@ impl Solver {
         if probes.pool == PoolProbes::Off {
             return None;
         }
-        self.nearest_entries(setup, goal, self.setup.config.tuning.pool_probes);
-        for rank in 0..self.pool_nearest.len() {
+        self.rank_pool(setup, goal);
+        for rank in 0..self.setup.config.tuning.pool_probes {
             // They stop with the time budget, as the search's attempts do.
             if self.deadline.is_some_and(|d| Instant::now() >= d) {
                 break;
             }
-            let i = self.pool_nearest[rank].1;
+            let Some(i) = self.next_nearest(setup, goal) else {
+                break;
+            };
             self.q.copy_from_slice(setup.pool().config(i));
             self.pool_probed.push(i);
             if let Some(mut a) = self.probe_answer(setup, goal, None, 0.0) {

@@ -31,6 +31,8 @@ pub use config::{
 pub use path::{PathAnswer, PathClearance, PathFailure, PathPoint, PathSettings, PathStop};
 pub use solution::{Failures, Solution, Status};
 
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
 use std::sync::{Arc, OnceLock};
 use std::time::Instant;
 
@@ -48,7 +50,7 @@ use crate::riemannian::Workspace;
 use crate::robot::{Chain, ChainKind, Limits, nearest_turn};
 
 use attempt::{Attempt, Cap, PoolProbes, Probes};
-use starts::Pool;
+use starts::{Pool, Ranked};
 
 /// What a solver builds once and its clones share: the chain with its
 /// resolved collision geometry, the obstacles, the config, the distance graphs
@@ -178,6 +180,25 @@ impl Setup {
         let (pe, oe) = goal.errors(tip);
         pe + self.closeness_weight * oe
     }
+
+    /// A lower bound of [`Setup::closeness`] that needs no quaternion
+    /// product and no arctangent, and whether it is the closeness itself
+    /// (a position goal). For a pose goal the angle θ between the two
+    /// rotations has cos(θ/2) = |q₁·q₂| = c, and cos t ≥ 1 − t²/2 gives
+    /// θ ≥ 2√(2(1 − c)); `c` is taken 1e-14 larger, more than its rounding,
+    /// so that the bound holds in floating point too.
+    fn closeness_bound(&self, goal: &Goal, tip: &Isometry3<f64>) -> (f64, bool) {
+        let pe = goal.position_error(tip);
+        match goal {
+            Goal::Pose(p) => {
+                let c = tip.rotation.coords.dot(&p.rotation.coords).abs();
+                let x = (1.0 - c - 1e-14).max(0.0);
+                (pe + self.closeness_weight * 2.0 * (2.0 * x).sqrt(), false)
+            }
+            Goal::Position(_) => (pe, true),
+            Goal::Aim { .. } => (pe, false),
+        }
+    }
 }
 
 /// Reusable inverse-kinematics solver for one chain and obstacle set (see the
@@ -230,9 +251,9 @@ pub struct Solver {
     /// The start-pool entries the current search's first attempt probed
     /// from ([`Tuning::pool_probes`]).
     pool_probed: Vec<usize>,
-    /// The start-pool entries nearest the goal, with their closeness
-    /// ([`Solver::nearest_entries`]).
-    pool_nearest: Vec<(f64, usize)>,
+    /// The start-pool entries not yet taken from the ranking for the goal
+    /// ([`Solver::rank_pool`], [`Solver::next_nearest`]).
+    pool_ranking: BinaryHeap<Reverse<Ranked>>,
     /// A pool probe's answer and angles that an attempt kept for the search
     /// ([`PoolProbes::Keep`]).
     pool_kept: Option<(Attempt, Vec<f64>)>,
@@ -351,7 +372,7 @@ impl Solver {
             rejections: 0,
             local_probes: false,
             pool_probed: Vec::new(),
-            pool_nearest: Vec::new(),
+            pool_ranking: BinaryHeap::new(),
             pool_kept: None,
             deadline: None,
         })

@@ -1,6 +1,9 @@
 //! Where attempts start: the default first start for a goal, the start pool
 //! of collision-free configurations, and random restarts.
 
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
 use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -13,6 +16,37 @@ pub(super) struct Pool {
     /// `tips.len()` configurations of `dof` angles each, one after another.
     q: Vec<f64>,
     tips: Vec<Isometry3<f64>>,
+}
+
+/// A start-pool entry in [`Solver::rank_pool`]'s heap: its closeness to the
+/// goal (`exact`) or a lower bound of it. Ordered by score, then index.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Ranked {
+    score: f64,
+    index: usize,
+    exact: bool,
+}
+
+impl PartialEq for Ranked {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other).is_eq()
+    }
+}
+
+impl Eq for Ranked {}
+
+impl PartialOrd for Ranked {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Ranked {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.score
+            .total_cmp(&other.score)
+            .then(self.index.cmp(&other.index))
+    }
 }
 
 impl Pool {
@@ -170,31 +204,53 @@ impl Solver {
         Some(i)
     }
 
-    /// The `n` start-pool entries nearest `goal` into `self.pool_nearest`,
-    /// nearest first: the first `n` of [`Solver::pool_start`]'s ranking
-    /// without a reference (ties in the pool's order), found without ranking
-    /// the rest. An entry whose position error alone (a lower bound of its
-    /// closeness) ranks it out skips its orientation term.
-    pub(super) fn nearest_entries(&mut self, setup: &Setup, goal: &Goal, n: usize) {
-        let nearest = &mut self.pool_nearest;
-        nearest.clear();
-        if setup.config.start_pool == 0 || n == 0 {
-            return;
+    /// Starts ranking the start pool for `goal` (see
+    /// [`Solver::next_nearest`]): each entry by its cheap lower bound of
+    /// closeness ([`Setup::closeness_bound`]), in a heap.
+    pub(super) fn rank_pool(&mut self, setup: &Setup, goal: &Goal) {
+        let mut ranked = std::mem::take(&mut self.pool_ranking).into_vec();
+        ranked.clear();
+        if setup.config.start_pool > 0 {
+            ranked.extend(setup.pool().tips.iter().enumerate().map(|(index, tip)| {
+                let (score, exact) = setup.closeness_bound(goal, tip);
+                Reverse(Ranked {
+                    score,
+                    index,
+                    exact,
+                })
+            }));
         }
-        let goal_at = goal.point().coords;
-        for (i, tip) in setup.pool().tips.iter().enumerate() {
-            let worst = (nearest.len() == n).then(|| nearest[n - 1].0);
-            if worst.is_some_and(|w| (tip.translation.vector - goal_at).norm() >= w) {
-                continue;
+        self.pool_ranking = BinaryHeap::from(ranked);
+    }
+
+    /// The pool entry nearest the goal of [`Solver::rank_pool`] that has
+    /// not been taken yet: the entries come in the order of
+    /// [`Solver::pool_start`]'s ranking without a reference (by closeness,
+    /// ties in the pool's order). An entry's exact closeness is computed
+    /// only when its lower bound comes first, so taking the nearest few
+    /// costs a few exact closenesses, not one for each entry.
+    pub(super) fn next_nearest(&mut self, setup: &Setup, goal: &Goal) -> Option<usize> {
+        let tips = &setup.pool().tips;
+        loop {
+            let Reverse(top) = self.pool_ranking.pop()?;
+            if top.exact {
+                return Some(top.index);
             }
-            let score = setup.closeness(goal, tip);
-            if worst.is_some_and(|w| score.total_cmp(&w).is_ge()) {
-                continue;
+            let exact = Ranked {
+                score: setup.closeness(goal, &tips[top.index]),
+                index: top.index,
+                exact: true,
+            };
+            // Nothing left can come before it: every key is at most the
+            // closeness of its entry.
+            if self
+                .pool_ranking
+                .peek()
+                .is_none_or(|Reverse(next)| exact <= *next)
+            {
+                return Some(exact.index);
             }
-            // After every entry of the same closeness: those come first in the pool.
-            let at = nearest.partition_point(|&(s, _)| s.total_cmp(&score).is_le());
-            nearest.insert(at, (score, i));
-            nearest.truncate(n);
+            self.pool_ranking.push(Reverse(exact));
         }
     }
 
@@ -229,29 +285,57 @@ mod tests {
     use crate::{Chain, Config, Goal, Solver};
 
     #[test]
-    fn the_nearest_entries_are_the_first_of_the_pools_ranking() {
-        // `nearest_entries` skips entries by a lower bound and never sorts
-        // the rest: the entries and their order must still be those of the
-        // full ranking (`pool_start`), for pose and position goals.
-        let chain = Chain::planar(5);
-        let mut solver = Solver::new(chain.clone(), Config::default()).unwrap();
-        let setup = Arc::clone(&solver.setup);
+    fn the_nearest_entries_come_in_the_order_of_the_pools_ranking() {
+        // `next_nearest` computes an entry's closeness only when its lower
+        // bound comes first: the entries and their order must still be
+        // those of the full ranking (`pool_start`), for pose, position and
+        // aim goals, on a planar and a spatial chain.
         let mut rng = ChaCha8Rng::seed_from_u64(3);
-        for k in 0..40 {
-            let tip = chain.fk(&chain.random_config(&mut rng));
-            let goal = if k % 2 == 0 {
-                Goal::Pose(tip)
-            } else {
-                Goal::Position(tip.translation.vector.into())
-            };
-            for n in [1, 7, 64] {
-                solver.nearest_entries(&setup, &goal, n);
-                let nearest: Vec<usize> = solver.pool_nearest.iter().map(|&(_, i)| i).collect();
-                let ranked: Vec<usize> = (0..n)
+        for chain in [Chain::planar(5), Chain::spherical(4)] {
+            let mut solver = Solver::new(chain.clone(), Config::default()).unwrap();
+            let setup = Arc::clone(&solver.setup);
+            for k in 0..60 {
+                let tip = chain.fk(&chain.random_config(&mut rng));
+                let goal = match k % 3 {
+                    0 => Goal::Pose(tip),
+                    1 => Goal::Position(tip.translation.vector.into()),
+                    _ => Goal::Aim {
+                        position: tip.translation.vector.into(),
+                        direction: tip.rotation * nalgebra::Vector3::z_axis(),
+                    },
+                };
+                solver.rank_pool(&setup, &goal);
+                let nearest: Vec<usize> = std::iter::from_fn(|| solver.next_nearest(&setup, &goal))
+                    .take(64)
+                    .collect();
+                let ranked: Vec<usize> = (0..64)
                     .map(|r| solver.pool_start(&setup, &goal, r, None).unwrap())
                     .collect();
-                assert_eq!(nearest, ranked, "goal {k}, n = {n}");
+                assert_eq!(nearest, ranked, "goal {k}");
             }
+        }
+    }
+
+    #[test]
+    fn the_closeness_bound_is_below_the_closeness() {
+        // Near equal rotations too, where the bound is tightest.
+        let chain = Chain::spherical(4);
+        let solver = Solver::new(chain.clone(), Config::default()).unwrap();
+        let setup = &solver.setup;
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for k in 0..2000 {
+            let q = chain.random_config(&mut rng);
+            let tip = chain.fk(&q);
+            let turn = [0.0, 1e-9, 1e-7, 1e-4, 0.1, 1.0, 3.0][k % 7];
+            let axis = nalgebra::Vector3::new(q[0], q[1], 1.0 + q[2]);
+            let rotated = nalgebra::UnitQuaternion::from_scaled_axis(axis.normalize() * turn);
+            let goal = Goal::Pose(nalgebra::Isometry3::from_parts(
+                tip.translation,
+                rotated * tip.rotation,
+            ));
+            let (bound, exact) = setup.closeness_bound(&goal, &tip);
+            assert!(!exact);
+            assert!(bound <= setup.closeness(&goal, &tip), "goal {k}");
         }
     }
 }
