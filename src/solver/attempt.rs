@@ -409,13 +409,13 @@ impl Solver {
         if probes.pool == PoolProbes::Off {
             return None;
         }
-        self.rank_pool(setup, goal);
+        self.rank_pool(setup, goal, None);
         for rank in 0..self.setup.config.tuning.pool_probes {
             // They stop with the time budget, as the search's attempts do.
             if self.deadline.is_some_and(|d| Instant::now() >= d) {
                 break;
             }
-            let Some(i) = self.next_nearest(setup, goal) else {
+            let Some(i) = self.next_nearest(setup, goal, None) else {
                 break;
             };
             self.q.copy_from_slice(setup.pool().config(i));

@@ -230,8 +230,6 @@ pub struct Solver {
     q_polish: Vec<f64>,
     /// A precise answer in collision whose flips are being tried.
     q_flip: Vec<f64>,
-    /// Start pool entries by closeness to the current goal.
-    pool_order: Vec<(f64, usize)>,
     polisher: Polisher,
     /// A copy of the chain whose joint limits are the consistency limits of
     /// the current solve (made on first use, its limits reset per solve).
@@ -252,7 +250,8 @@ pub struct Solver {
     /// from ([`Tuning::pool_probes`]).
     pool_probed: Vec<usize>,
     /// The start-pool entries not yet taken from the ranking for the goal
-    /// ([`Solver::rank_pool`], [`Solver::next_nearest`]).
+    /// ([`Solver::rank_pool`], [`Solver::next_nearest`]): the first
+    /// attempt's pool probes take them, then the restarts, ranked afresh.
     pool_ranking: BinaryHeap<Reverse<Ranked>>,
     /// A pool probe's answer and angles that an attempt kept for the search
     /// ([`PoolProbes::Keep`]).
@@ -363,7 +362,6 @@ impl Solver {
             x_aligned: Vec::new(),
             q_polish: Vec::new(),
             q_flip: Vec::new(),
-            pool_order: Vec::new(),
             polisher,
             windowed: None,
             window_on: false,
@@ -742,7 +740,7 @@ impl Solver {
                     // restarts `fast` makes, so that its answers include
                     // the one `fast` returns.
                     let near = (nearest && fast_found).then_some(reference.as_slice());
-                    while let Some(i) = self.pool_start(&setup, goal, pool_next, near) {
+                    while let Some(i) = self.pool_start(&setup, goal, pool_next == 0, near) {
                         pool_next += 1;
                         if pooled_before.contains(&i) {
                             continue;

@@ -165,56 +165,45 @@ impl Solver {
         best.1
     }
 
-    /// A restart from the start pool into `self.q`: its `k`-th closest entry
-    /// to `goal` (`k` from 0; the entries are ranked when `k` is 0), and
-    /// the entry's index in the pool. `None` once the pool is used up.
+    /// A restart from the start pool into `self.q`: the next entry of the
+    /// pool's ranking for `goal` ([`Solver::next_nearest`]; ranked afresh
+    /// where `first`), and the entry's index in the pool. `None` once the
+    /// pool is used up.
     pub(super) fn pool_start(
         &mut self,
         setup: &Setup,
         goal: &Goal,
-        k: usize,
+        first: bool,
         reference: Option<&[f64]>,
     ) -> Option<usize> {
-        if setup.config.start_pool == 0 {
-            return None;
+        if first {
+            self.rank_pool(setup, goal, reference);
         }
-        let pool = setup.pool();
-        let n = setup.chain.dof();
-        if k == 0 {
-            self.pool_order.clear();
-            // With a reference (`nearest`), joint travel from it counts too,
-            // at the closeness weight per radian.
-            let travel = |i: usize| {
-                reference.map_or(0.0, |r| {
-                    setup.closeness_weight * self.distance(&pool.q[i * n..(i + 1) * n], r)
-                })
-            };
-            let order: Vec<(f64, usize)> = pool
-                .tips
-                .iter()
-                .enumerate()
-                .map(|(i, tip)| (setup.closeness(goal, tip) + travel(i), i))
-                .collect();
-            self.pool_order.extend(order);
-            // Ties keep the pool's order: deterministic.
-            self.pool_order.sort_by(|a, b| a.0.total_cmp(&b.0));
-        }
-        let &(_, i) = self.pool_order.get(k)?;
-        self.q.copy_from_slice(pool.config(i));
+        let i = self.next_nearest(setup, goal, reference)?;
+        self.q.copy_from_slice(setup.pool().config(i));
         Some(i)
     }
 
-    /// Starts ranking the start pool for `goal` (see
-    /// [`Solver::next_nearest`]): each entry by its cheap lower bound of
-    /// closeness ([`Setup::closeness_bound`]), in a heap.
-    pub(super) fn rank_pool(&mut self, setup: &Setup, goal: &Goal) {
+    /// Joint travel of pool entry `i` from `reference`, at the closeness
+    /// weight per radian (0 without one): a restart of `nearest` ranks the
+    /// pool by closeness plus travel.
+    fn travel(&self, setup: &Setup, i: usize, reference: Option<&[f64]>) -> f64 {
+        reference.map_or(0.0, |r| {
+            setup.closeness_weight * self.distance(setup.pool().config(i), r)
+        })
+    }
+
+    /// Ranks the start pool for `goal` afresh (see [`Solver::next_nearest`]):
+    /// each entry enters a heap under a cheap lower bound of its closeness
+    /// ([`Setup::closeness_bound`]) plus its travel from `reference`.
+    pub(super) fn rank_pool(&mut self, setup: &Setup, goal: &Goal, reference: Option<&[f64]>) {
         let mut ranked = std::mem::take(&mut self.pool_ranking).into_vec();
         ranked.clear();
         if setup.config.start_pool > 0 {
             ranked.extend(setup.pool().tips.iter().enumerate().map(|(index, tip)| {
-                let (score, exact) = setup.closeness_bound(goal, tip);
+                let (bound, exact) = setup.closeness_bound(goal, tip);
                 Reverse(Ranked {
-                    score,
+                    score: bound + self.travel(setup, index, reference),
                     index,
                     exact,
                 })
@@ -223,32 +212,38 @@ impl Solver {
         self.pool_ranking = BinaryHeap::from(ranked);
     }
 
-    /// The pool entry nearest the goal of [`Solver::rank_pool`] that has
-    /// not been taken yet: the entries come in the order of
-    /// [`Solver::pool_start`]'s ranking without a reference (by closeness,
-    /// ties in the pool's order). An entry's exact closeness is computed
-    /// only when its lower bound comes first, so taking the nearest few
-    /// costs a few exact closenesses, not one for each entry.
-    pub(super) fn next_nearest(&mut self, setup: &Setup, goal: &Goal) -> Option<usize> {
+    /// The pool entry nearest `goal` (by closeness plus travel from
+    /// `reference`, as ranked by [`Solver::rank_pool`]) not yet taken: the
+    /// entries come in the order of a full ranking, ties in the pool's
+    /// order. An entry's exact closeness is computed only when its lower
+    /// bound comes first, so taking the nearest few costs a few exact
+    /// closenesses, not one for each entry.
+    pub(super) fn next_nearest(
+        &mut self,
+        setup: &Setup,
+        goal: &Goal,
+        reference: Option<&[f64]>,
+    ) -> Option<usize> {
         let tips = &setup.pool().tips;
         loop {
             let Reverse(top) = self.pool_ranking.pop()?;
             if top.exact {
                 return Some(top.index);
             }
+            let i = top.index;
             let exact = Ranked {
-                score: setup.closeness(goal, &tips[top.index]),
-                index: top.index,
+                score: setup.closeness(goal, &tips[i]) + self.travel(setup, i, reference),
+                index: i,
                 exact: true,
             };
             // Nothing left can come before it: every key is at most the
-            // closeness of its entry.
+            // score of its entry.
             if self
                 .pool_ranking
                 .peek()
                 .is_none_or(|Reverse(next)| exact <= *next)
             {
-                return Some(exact.index);
+                return Some(i);
             }
             self.pool_ranking.push(Reverse(exact));
         }
@@ -288,12 +283,15 @@ mod tests {
     fn the_nearest_entries_come_in_the_order_of_the_pools_ranking() {
         // `next_nearest` computes an entry's closeness only when its lower
         // bound comes first: the entries and their order must still be
-        // those of the full ranking (`pool_start`), for pose, position and
-        // aim goals, on a planar and a spatial chain.
+        // those of the full ranking (every entry's closeness plus travel,
+        // sorted, ties in the pool's order), for pose, position and aim
+        // goals, with and without a reference, on a planar and a spatial
+        // chain.
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         for chain in [Chain::planar(5), Chain::spherical(4)] {
             let mut solver = Solver::new(chain.clone(), Config::default()).unwrap();
             let setup = Arc::clone(&solver.setup);
+            let n = setup.pool().tips.len();
             for k in 0..60 {
                 let tip = chain.fk(&chain.random_config(&mut rng));
                 let goal = match k % 3 {
@@ -304,14 +302,28 @@ mod tests {
                         direction: tip.rotation * nalgebra::Vector3::z_axis(),
                     },
                 };
-                solver.rank_pool(&setup, &goal);
-                let nearest: Vec<usize> = std::iter::from_fn(|| solver.next_nearest(&setup, &goal))
-                    .take(64)
+                let reference = chain.random_config(&mut rng);
+                let reference = (k % 2 == 1).then_some(reference.as_slice());
+                let mut full: Vec<(f64, usize)> = (0..n)
+                    .map(|i| {
+                        let travel = reference.map_or(0.0, |r| {
+                            setup.closeness_weight * solver.distance(setup.pool().config(i), r)
+                        });
+                        (setup.closeness(&goal, &setup.pool().tips[i]) + travel, i)
+                    })
                     .collect();
-                let ranked: Vec<usize> = (0..64)
-                    .map(|r| solver.pool_start(&setup, &goal, r, None).unwrap())
+                full.sort_by(|a, b| a.0.total_cmp(&b.0));
+                let full: Vec<usize> = full.iter().map(|&(_, i)| i).collect();
+                solver.rank_pool(&setup, &goal, reference);
+                let lazy: Vec<usize> =
+                    std::iter::from_fn(|| solver.next_nearest(&setup, &goal, reference)).collect();
+                assert_eq!(lazy, full, "goal {k}");
+                // A restart takes them in the same order.
+                let restarts: Vec<usize> = (0..n)
+                    .map(|r| solver.pool_start(&setup, &goal, r == 0, reference).unwrap())
                     .collect();
-                assert_eq!(nearest, ranked, "goal {k}");
+                assert_eq!(restarts, full, "goal {k}");
+                assert!(solver.pool_start(&setup, &goal, false, reference).is_none());
             }
         }
     }
