@@ -18,11 +18,14 @@ pub(super) struct Pool {
     tips: Vec<Isometry3<f64>>,
 }
 
-/// A start-pool entry in [`Solver::rank_pool`]'s heap: its closeness to the
-/// goal (`exact`) or a lower bound of it. Ordered by score, then index.
+/// A start-pool entry in [`Solver::rank_pool`]'s heap. Ordered by score,
+/// then index.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Ranked {
+    /// The entry's closeness to the goal plus its travel from the
+    /// reference (where `exact`), or a lower bound of that.
     score: f64,
+    /// The entry's index in the pool.
     index: usize,
     exact: bool,
 }
