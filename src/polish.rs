@@ -121,10 +121,11 @@ pub enum QpMode {
     /// Always call clarabel, even when the closed form or a guessed active
     /// set would do (to measure them against each other).
     Always,
-    /// Never call clarabel: a damped step that leaves the box (limits and
-    /// trust region) is shortened into it, and polish stops where the
-    /// linearised clearances would be violated (a cheap probe, not the QP's
-    /// solution).
+    /// Never call clarabel: the joints at a limit that a damped step pushes
+    /// beyond it are held there (the step solved again for the others), a
+    /// step that still leaves the box (limits and trust region) is
+    /// shortened into it, and polish stops where the linearised clearances
+    /// would be violated (a cheap probe, not the QP's solution).
     Never,
 }
 
@@ -204,6 +205,10 @@ pub struct Polisher {
     trial_frames: Vec<Isometry3<f64>>,
     q_trial: Vec<f64>,
     jac: Matrix6xX<f64>,
+    /// `jac` with the columns of the joints held at a limit zeroed.
+    held_jac: Matrix6xX<f64>,
+    /// Joints held at a limit in the current step ([`QpMode::Never`]).
+    held: Vec<bool>,
     point_jac: Matrix6xX<f64>,
     step: DVector<f64>,
     /// Bounds on Δθ (limits and trust region combined).
@@ -262,6 +267,8 @@ impl Polisher {
             trial_frames: vec![Isometry3::identity(); n + 1],
             q_trial: vec![0.0; n],
             jac: Matrix6xX::zeros(n),
+            held_jac: Matrix6xX::zeros(n),
+            held: vec![false; n],
             point_jac: Matrix6xX::zeros(n),
             step: DVector::zeros(n),
             lo: vec![0.0; n],
@@ -359,11 +366,17 @@ impl Polisher {
             }
             self.set_bounds(chain, q, delta);
 
+            self.held.fill(false);
             let solved = self.damped_step(&err, lambda);
             let mut closed_form = solved && self.strictly_feasible();
             if settings.qp == QpMode::Never && solved && !closed_form {
-                // No QP: the damped step shortened into the box, provided the
+                // No QP: the joints at a limit that the damped step pushes
+                // beyond it held there and the step solved again for the
+                // others, then shortened into the box, provided the
                 // linearised clearances still hold.
+                if !self.hold_at_limits(&err, lambda) {
+                    break false;
+                }
                 self.shorten_into_box();
                 closed_form = self.strictly_feasible();
                 if !closed_form {
@@ -550,6 +563,43 @@ impl Polisher {
         )
     }
 
+    /// Holds the joints that sit at a limit (within 1e-12 rad) and that
+    /// `self.step` pushes beyond it: their columns of the Jacobian zeroed
+    /// and the damped step solved again for the others (a joint at its limit
+    /// would otherwise shorten the whole step to nothing), until the step
+    /// pushes no joint out of its limit. Marks them in `self.held` (clear
+    /// before); false where a damped step cannot be solved.
+    fn hold_at_limits(&mut self, err: &Vector6<f64>, lambda: f64) -> bool {
+        const AT: f64 = 1e-12;
+        let mut any = false;
+        loop {
+            let mut more = false;
+            for i in 0..self.dof {
+                let s = self.step[i];
+                if !self.held[i] && (s > 0.0 && self.hi[i] <= AT || s < 0.0 && self.lo[i] >= -AT) {
+                    if !any {
+                        self.held_jac.copy_from(&self.jac);
+                        any = true;
+                    }
+                    self.held[i] = true;
+                    self.held_jac.column_mut(i).fill(0.0);
+                    more = true;
+                }
+            }
+            if !more {
+                return true;
+            }
+            if !damped_step(
+                self.held_jac.as_slice(),
+                err.as_ref(),
+                lambda,
+                self.step.as_mut_slice(),
+            ) {
+                return false;
+            }
+        }
+    }
+
     /// Scales `self.step` down to lie strictly inside the box bounds.
     fn shorten_into_box(&mut self) {
         let mut alpha: f64 = 1.0;
@@ -563,11 +613,18 @@ impl Polisher {
         self.step *= alpha * (1.0 - 1e-9);
     }
 
-    /// Whether `self.step` satisfies every inequality strictly.
+    /// Whether `self.step` satisfies every inequality strictly; a joint held
+    /// at its limit ([`Polisher::hold_at_limits`]) by a zero step.
     fn strictly_feasible(&self) -> bool {
         let n = self.dof;
         let step = self.step.as_slice();
-        let in_box = (0..n).all(|i| self.lo[i] < step[i] && step[i] < self.hi[i]);
+        let in_box = (0..n).all(|i| {
+            if self.held[i] {
+                step[i] == 0.0
+            } else {
+                self.lo[i] < step[i] && step[i] < self.hi[i]
+            }
+        });
         in_box
             && self
                 .rows

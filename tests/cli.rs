@@ -169,8 +169,9 @@ fn the_paper_suite_makes_one_attempt_unless_asked_for_more() {
 #[test]
 fn the_goal_path_can_be_switched_off_or_gated() {
     // The project's own Panda: from the zero configuration, the goal path
-    // solves more goals (96 against 91 of 100 at this seed); a gate beyond
-    // half a turn is never passed, so it solves as many as without the path.
+    // solves more goals (98.6 against 94.0 % of 1000 at this seed); a gate
+    // beyond half a turn is never passed, so it solves as many as without
+    // the path.
     let row = |extra: &[&str]| {
         let mut args = vec![
             "table",
@@ -179,7 +180,7 @@ fn the_goal_path_can_be_switched_off_or_gated() {
             "--robots",
             "scenes/robots",
             "--trials",
-            "100",
+            "1000",
             "--json",
         ];
         args.extend_from_slice(extra);
@@ -359,6 +360,7 @@ fn attempts_and_time_budget_override_the_scenes_options() {
             "batch",
             "scenes/ur10-icosahedron.toml",
             "--no-ablation",
+            "--no-polish",
             "--json",
         ];
         args.extend_from_slice(extra);
@@ -366,7 +368,9 @@ fn attempts_and_time_budget_override_the_scenes_options() {
         assert_eq!(code, 0, "{err}");
         json(&out)["scenes"][0].clone()
     };
-    // The scene allows 50 attempts; its goals need more than one on average.
+    // The scene allows 50 attempts; without polish (and so without probes)
+    // its goals need more than one on average (4.2 measured; with polish
+    // every goal is solved by its first attempt).
     assert!(run(&[])["mean_attempts"].as_f64().unwrap() > 1.0);
     assert_eq!(run(&["--attempts", "1"])["mean_attempts"], 1.0);
     // Without a wall-clock budget the answers repeat exactly.
@@ -396,8 +400,9 @@ fn attempts_and_threads_of_zero_are_bad_input() {
 
 #[test]
 fn free_space_rows_count_first_attempts_apart_from_restarts() {
-    // The project's Panda: about one goal in five hundred needs a restart
-    // (measured: first attempts 99.8 % of 1000 goals).
+    // The project's Panda: about one goal in ten thousand needs a restart
+    // (measured: first attempts 99.985 %, success 99.995 % of 20 000 goals
+    // with 5 attempts).
     let (code, out, err) = edmik(&[
         "table",
         "--suite",
@@ -407,7 +412,7 @@ fn free_space_rows_count_first_attempts_apart_from_restarts() {
         "--rows",
         "panda",
         "--trials",
-        "1000",
+        "20000",
         "--attempts",
         "5",
         "--json",
@@ -427,7 +432,7 @@ fn free_space_rows_count_first_attempts_apart_from_restarts_on_the_puma560() {
         "--rows",
         "puma560",
         "--trials",
-        "400",
+        "20000",
         "--attempts",
         "5",
         "--json",
@@ -444,8 +449,8 @@ fn check_first_attempts(row: &serde_json::Value) {
         row["success_rate"].as_f64().unwrap(),
     );
     let attempts = row["mean_attempts"].as_f64().unwrap();
-    // Some goals need a restart (measured: PUMA 560 first attempts 99.5 %
-    // of 400 goals, Panda 99.8 % of 1000).
+    // Some goals need a restart (measured: PUMA 560 first attempts 99.995 %
+    // of 20 000 goals, Panda 99.985 %).
     assert!(attempts > 1.0, "{row}");
     assert!(first < success, "{row}");
     // A success here is precise.

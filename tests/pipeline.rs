@@ -154,24 +154,31 @@ fn pool_probe_answers_among_obstacles_pass_every_check() {
 #[test]
 fn same_seed_same_answers_single_or_multi_threaded() {
     let scene = Scene::load("scenes/ur10-icosahedron.toml").unwrap();
-    let settings = pipeline(&scene);
-    // A new solver for each run, so that the start pool is also drawn anew
-    // (on whichever thread solves first).
-    let fresh = || solver_for(&scene, settings.clone());
-    // Enough goals that some restart (their restarts draw random starts):
-    // most of this scene's goals are solved by their first attempt.
-    let goals = eval::random_goals(&fresh(), 100, 3, 100_000);
-    let one = solve_all(&fresh(), &goals, 0, 1);
-    let two = solve_all(&fresh(), &goals, 0, 2);
-    let again = solve_all(&fresh(), &goals, 0, 1);
-    let restarted = one.iter().filter(|s| s.attempts > 1).count();
-    eprintln!("{restarted} of 100 goals restarted");
-    assert!(restarted >= 1, "no goal restarted");
-    for ((a, b), c) in one.iter().zip(&two).zip(&again) {
-        assert_eq!(a.q, b.q);
-        assert_eq!(a.q, c.q);
-        assert_eq!(a.attempts, b.attempts);
-        assert_eq!(a.status, b.status);
+    // The scene's pipeline, and the same without polish: with polish the
+    // first attempt solves every one of these goals; without it (and so
+    // without probes) many restart, and their restarts draw random starts.
+    let full = pipeline(&scene);
+    let mut unpolished = full.clone();
+    unpolished.0.polish = false;
+    for (settings, restarts) in [(full, false), (unpolished, true)] {
+        // A new solver for each run, so that the start pool is also drawn
+        // anew (on whichever thread solves first).
+        let fresh = || solver_for(&scene, settings.clone());
+        let goals = eval::random_goals(&fresh(), 100, 3, 100_000);
+        let one = solve_all(&fresh(), &goals, 0, 1);
+        let two = solve_all(&fresh(), &goals, 0, 2);
+        let again = solve_all(&fresh(), &goals, 0, 1);
+        let restarted = one.iter().filter(|s| s.attempts > 1).count();
+        eprintln!("{restarted} of 100 goals restarted (polish {})", !restarts);
+        if restarts {
+            assert!(restarted >= 10, "{restarted} goals restarted");
+        }
+        for ((a, b), c) in one.iter().zip(&two).zip(&again) {
+            assert_eq!(a.q, b.q);
+            assert_eq!(a.q, c.q);
+            assert_eq!(a.attempts, b.attempts);
+            assert_eq!(a.status, b.status);
+        }
     }
     assert_ne!(goal_seed(0, 1), goal_seed(0, 2));
 }

@@ -713,3 +713,31 @@ fn stops_early_when_held_at_a_limit() {
     assert!(!all.converged);
     assert!(all.steps > r.steps, "{all:?} vs {r:?}");
 }
+
+#[test]
+fn a_probe_slides_along_a_limit_it_sits_at() {
+    // Planar-3 with its first joint limited to [0, 0.5] and a position goal
+    // (one joint to spare) reached with that joint at its limit. From a
+    // start at the limit the damped step turns the first joint further;
+    // without the QP (`QpMode::Never`, the solver's probes) that joint is
+    // held at its limit while the others move, and the probe reaches the
+    // goal. Shortening the whole step into the limit left no step at all:
+    // the probe stopped after one step, 1.16 m from the goal.
+    let mut chain = Chain::planar(3);
+    chain.joints[0].limits = Some(edmik::robot::Limits {
+        lower: 0.0,
+        upper: 0.5,
+    });
+    let at = chain.fk(&[0.5, 0.9, -0.6]);
+    let goal = Goal::Position(at.translation.vector.into());
+    let probe = PolishSettings {
+        qp: QpMode::Never,
+        ..PolishSettings::default()
+    };
+    let mut polisher = Polisher::new(&chain);
+    let mut q = vec![0.5, 0.0, 0.0];
+    let r = polisher.polish(&chain, &goal, &mut q, None, &probe);
+    assert!(r.converged, "{r:?} {q:?}");
+    assert!(chain.within_limits(&q, 0.0), "{q:?}");
+    assert!(goal.position_error(&chain.fk(&q)) <= 1e-6);
+}

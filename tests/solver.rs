@@ -205,6 +205,8 @@ fn the_goal_path_takes_the_panda_round_from_its_zero_configuration() {
     // does. Goals whose tip must turn less than the gate about the first
     // axis take no path, so those solve alike. No probes from the start
     // pool, which would answer most goals from elsewhere without the path.
+    // Measured: 194 against 186 of 200 (since probes hold a joint at its
+    // limit, which solves more goals without the path too).
     let chain = common::panda();
     let mut rng = common::rng(5);
     let trials = 200;
@@ -234,7 +236,7 @@ fn the_goal_path_takes_the_panda_round_from_its_zero_configuration() {
     );
     eprintln!("panda from zero, one attempt: path {with}/{trials}, none {without}/{trials}");
     assert!(with * 100 >= trials * 95, "{with}/{trials}");
-    assert!(with >= without + trials / 20, "{with} vs {without}");
+    assert!(with >= without + trials / 40, "{with} vs {without}");
 }
 
 #[test]
@@ -729,12 +731,13 @@ fn pool_probes_answer_first_attempts_that_the_start_misses() {
     // from the pool entries nearest the goal (`Tuning::pool_probes`) before
     // its solve: most of the goals its solve would miss are answered there,
     // with no trust-region iteration (measured, 300 goals, first attempts /
-    // answered by a pool probe / iterations, with and without: Panda 297 /
-    // 77 / 392 against 279 / 0 / 1010, iiwa 14 299 / 50 / 12 against 297 /
-    // 0 / 174).
-    for (chain, name, gain) in [
-        (common::panda(), "panda", 10),
-        (common::iiwa14(), "iiwa14", 1),
+    // answered by a pool probe / iterations, with and without: Panda 299 /
+    // 42 / 42 against 293 / 0 / 194, iiwa 14 300 / 14 / 0 against 299 / 0 /
+    // 57; since probes hold a joint at its limit the start's probe misses
+    // fewer, before that Panda 297 / 77 / 392 against 279 / 0 / 1010).
+    for (chain, name, pooled, gain) in [
+        (common::panda(), "panda", 30, 5),
+        (common::iiwa14(), "iiwa14", 10, 1),
     ] {
         let (with, without) =
             first_attempts_with_and_without(&chain, name, "the pool probes", |c, on| {
@@ -743,7 +746,7 @@ fn pool_probes_answer_first_attempts_that_the_start_misses() {
                 }
             });
         assert_eq!(without.pooled, 0, "{name}");
-        assert!(with.pooled >= 30, "{name}: {with:?}");
+        assert!(with.pooled >= pooled, "{name}: {with:?}");
         assert!(
             with.first >= without.first + gain,
             "{name}: {with:?} vs {without:?}"
@@ -847,11 +850,11 @@ fn ur10_answers_in_collision_try_their_other_branches_before_the_next_start() {
     let seed = scene.random_goals.unwrap().seed;
     let goals = edmik::eval::random_goals(
         &edmik::Solver::from_scene(&scene).unwrap(),
-        100,
+        1000,
         seed,
         100_000,
     );
-    assert_eq!(goals.len(), 100);
+    assert_eq!(goals.len(), 1000);
     let first_attempts = |on: bool| {
         let mut config = scene.options.config(Config::default());
         config.tuning.collision_moves = on;
@@ -878,9 +881,9 @@ fn ur10_answers_in_collision_try_their_other_branches_before_the_next_start() {
     };
     let (with, without) = (first_attempts(true), first_attempts(false));
     eprintln!(
-        "ur10-icosahedron, 100 goals: (first attempts, attempts) {with:?} with the moves, {without:?} without"
+        "ur10-icosahedron, 1000 goals: (first attempts, attempts) {with:?} with the moves, {without:?} without"
     );
-    assert!(with.0 >= 97, "{with:?}");
-    assert!(with.0 >= without.0 + 4, "{with:?} vs {without:?}");
-    assert!(with.1 + 20 <= without.1, "{with:?} vs {without:?}");
+    assert!(with.0 >= 990, "{with:?}");
+    assert!(with.0 >= without.0 + 20, "{with:?} vs {without:?}");
+    assert!(with.1 + 100 <= without.1, "{with:?} vs {without:?}");
 }
