@@ -168,6 +168,33 @@ fn a_box_tolerance_takes_what_a_ball_of_its_smallest_half_width_does_not() {
 }
 
 #[test]
+fn nearest_holds_the_answer_of_fasts_start_probe_on_the_panda() {
+    // Since probes slide along joint limits, `fast`'s start probe reaches
+    // answers that the QP's polish from the same configuration, `nearest`'s
+    // first step on a redundant chain, can miss. `nearest` skipped that
+    // probe as made already, and here answered goal 40 5.08 rad from the
+    // current configuration where `fast` answered 3.74 (one goal of
+    // `examples/nearest_travel.rs`'s 100 alike: 3.34 against 2.57).
+    let chain = common::panda();
+    let mut rng = common::rng(21);
+    let mut fast = solver(&chain, Options::default());
+    let mut nearest = nearest_solver(&chain);
+    for k in 0..100 {
+        let current = chain.random_config(&mut rng);
+        let goal = Goal::reached_in_full(&chain, &chain.random_config(&mut rng));
+        let f = fast.solve_from(&goal, &current).unwrap();
+        let n = nearest.solve_from(&goal, &current).unwrap();
+        assert_eq!((f.status, n.status), (Status::Solved, Status::Solved));
+        assert!(
+            n.travel <= f.travel + 1e-9,
+            "goal {k}: nearest {} > fast {}",
+            n.travel,
+            f.travel
+        );
+    }
+}
+
+#[test]
 fn nearest_never_travels_farther_than_fast_and_comes_close_to_the_best_of_50_restarts() {
     // A planner's query: the current configuration is the reference and the
     // seed; the goal comes from another configuration.

@@ -786,12 +786,18 @@ impl Solver {
                 (true, false) => Cap::Attempt(1),
                 (true, true) => Cap::Explore,
             };
-            // A warm start's first attempt, and `nearest`'s where the
-            // reference is its start, begin where polish has just run; a
-            // restart from a pool entry, where the first attempt probed from
-            // it with the same probes (`local_probes` changes only those of
-            // isolated solutions).
-            let polished = attempts == 1 && (warm || (nearest && reference.as_slice() == start));
+            // A warm start's first attempt, and `nearest`'s of isolated
+            // solutions where the reference is its start (whose probe from
+            // the reference is `fast`'s start probe), begin where polish or
+            // that probe has just run; a restart from a pool entry, where the
+            // first attempt probed from it with the same probes
+            // (`local_probes` changes only those of isolated solutions). A
+            // redundant chain's `nearest` polished from the reference with
+            // the QP, which can miss what `fast`'s start probe reaches (a
+            // probe slides along a limit, and takes more steps): its first
+            // attempt makes that probe too.
+            let polished = attempts == 1
+                && (warm || (nearest && isolated_moves && reference.as_slice() == start));
             let probed = entry.is_some_and(|i| self.pool_probed.contains(&i))
                 && (!self.local_probes || redundant_goal);
             // `nearest` keeps the pool probes' answer, that `fast` returns,
