@@ -415,7 +415,7 @@ impl Solver {
             if self.deadline.is_some_and(|d| Instant::now() >= d) {
                 break;
             }
-            let Some(i) = self.next_nearest(setup, goal, None) else {
+            let Some(i) = self.next_nearest(setup, goal) else {
                 break;
             };
             self.q.copy_from_slice(setup.pool().config(i));

@@ -27,6 +27,9 @@ pub(super) struct Ranked {
     score: f64,
     /// The entry's index in the pool.
     index: usize,
+    /// Its travel from the reference ([`Solver::travel`]), computed once.
+    travel: f64,
+    /// Whether `score` is the closeness itself, not a bound.
     exact: bool,
 }
 
@@ -182,7 +185,7 @@ impl Solver {
         if first {
             self.rank_pool(setup, goal, reference);
         }
-        let i = self.next_nearest(setup, goal, reference)?;
+        let i = self.next_nearest(setup, goal)?;
         self.q.copy_from_slice(setup.pool().config(i));
         Some(i)
     }
@@ -205,9 +208,11 @@ impl Solver {
         if setup.config.start_pool > 0 {
             ranked.extend(setup.pool().tips.iter().enumerate().map(|(index, tip)| {
                 let (bound, exact) = setup.closeness_bound(goal, tip);
+                let travel = self.travel(setup, index, reference);
                 Reverse(Ranked {
-                    score: bound + self.travel(setup, index, reference),
+                    score: bound + travel,
                     index,
+                    travel,
                     exact,
                 })
             }));
@@ -215,18 +220,13 @@ impl Solver {
         self.pool_ranking = BinaryHeap::from(ranked);
     }
 
-    /// The pool entry nearest `goal` (by closeness plus travel from
-    /// `reference`, as ranked by [`Solver::rank_pool`]) not yet taken: the
+    /// The pool entry nearest `goal` (by closeness plus travel from the
+    /// reference, as ranked by [`Solver::rank_pool`]) not yet taken: the
     /// entries come in the order of a full ranking, ties in the pool's
     /// order. An entry's exact closeness is computed only when its lower
     /// bound comes first, so taking the nearest few costs a few exact
     /// closenesses, not one for each entry.
-    pub(super) fn next_nearest(
-        &mut self,
-        setup: &Setup,
-        goal: &Goal,
-        reference: Option<&[f64]>,
-    ) -> Option<usize> {
+    pub(super) fn next_nearest(&mut self, setup: &Setup, goal: &Goal) -> Option<usize> {
         let tips = &setup.pool().tips;
         loop {
             let Reverse(top) = self.pool_ranking.pop()?;
@@ -235,9 +235,9 @@ impl Solver {
             }
             let i = top.index;
             let exact = Ranked {
-                score: setup.closeness(goal, &tips[i]) + self.travel(setup, i, reference),
-                index: i,
+                score: setup.closeness(goal, &tips[i]) + top.travel,
                 exact: true,
+                ..top
             };
             // Nothing left can come before it: every key is at most the
             // score of its entry.
@@ -319,7 +319,7 @@ mod tests {
                 let full: Vec<usize> = full.iter().map(|&(_, i)| i).collect();
                 solver.rank_pool(&setup, &goal, reference);
                 let lazy: Vec<usize> =
-                    std::iter::from_fn(|| solver.next_nearest(&setup, &goal, reference)).collect();
+                    std::iter::from_fn(|| solver.next_nearest(&setup, &goal)).collect();
                 assert_eq!(lazy, full, "goal {k}");
                 // A restart takes them in the same order.
                 let restarts: Vec<usize> = (0..n)
